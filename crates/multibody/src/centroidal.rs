@@ -1,0 +1,43 @@
+//! Centroidal momentum matrix `A_G` (Orin & Goswami): the spatial momentum about the CoM,
+//! world axes, `h_G = A_G v`, linear rows first.
+
+use crate::crba::composite_inertias;
+use crate::data::Data;
+use crate::model::Model;
+use nalgebra::{Matrix6xX, Vector3, Vector6};
+
+/// `A_G` in `data.centroidal`; also updates `data.com`. Column `k` of joint `i` is the momentum
+/// `I^c_i S_k` of the subtree of `i`, moved from the world origin to the CoM.
+pub fn centroidal_momentum_matrix<'d>(
+    model: &Model,
+    data: &'d mut Data,
+    q: &[f64],
+) -> &'d Matrix6xX<f64> {
+    composite_inertias(model, data, q);
+    let (mut mass, mut moment) = (0.0, Vector3::zeros());
+    for i in (0..model.njoints()).filter(|&i| model.joints[i].parent.is_none()) {
+        // The composite inertia about the origin holds m (top-left) and m [c]× (bottom-left).
+        let y = &data.ycrb[i];
+        mass += y[(0, 0)];
+        moment += Vector3::new(y[(5, 1)], y[(3, 2)], y[(4, 0)]);
+    }
+    data.com = if mass > 0.0 {
+        moment / mass
+    } else {
+        Vector3::zeros()
+    };
+    for k in 0..model.nv {
+        let column: Vector6<f64> = data.joint_jacobian.column(k).into();
+        let momentum = data.ycrb[model.dof_joint[k]] * column;
+        let linear: Vector3<f64> = momentum.fixed_rows::<3>(0).into();
+        let angular: Vector3<f64> = momentum.fixed_rows::<3>(3).into();
+        let about_com = angular - data.com.cross(&linear);
+        data.centroidal
+            .fixed_view_mut::<3, 1>(0, k)
+            .copy_from(&linear);
+        data.centroidal
+            .fixed_view_mut::<3, 1>(3, k)
+            .copy_from(&about_com);
+    }
+    &data.centroidal
+}

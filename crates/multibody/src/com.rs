@@ -1,0 +1,82 @@
+//! Centre of mass, its Jacobian and its bias acceleration, from subtree masses.
+
+use crate::data::Data;
+use crate::jacobian::compute_joint_jacobians;
+use crate::kinematics::{forward_kinematics_bias, forward_kinematics_positions};
+use crate::model::Model;
+use nalgebra::{Matrix3xX, Vector3};
+
+/// Mass and first moment `Σ m c` (world) of every subtree, from `data.o_m_i`; returns the
+/// total mass.
+fn subtree_masses(model: &Model, data: &mut Data) -> f64 {
+    for i in 0..model.njoints() {
+        let inertia = &model.inertias[i];
+        data.subtree_mass[i] = inertia.mass;
+        data.subtree_moment[i] = data.o_m_i[i].act_point(&inertia.lever) * inertia.mass;
+    }
+    let mut total_moment = Vector3::zeros();
+    let mut total_mass = 0.0;
+    for i in (0..model.njoints()).rev() {
+        match model.joints[i].parent {
+            Some(p) => {
+                let (m, h) = (data.subtree_mass[i], data.subtree_moment[i]);
+                data.subtree_mass[p] += m;
+                data.subtree_moment[p] += h;
+            }
+            None => {
+                total_mass += data.subtree_mass[i];
+                total_moment += data.subtree_moment[i];
+            }
+        }
+    }
+    data.com = if total_mass > 0.0 {
+        total_moment / total_mass
+    } else {
+        Vector3::zeros()
+    };
+    total_mass
+}
+
+/// Centre of mass in the world, in `data.com`.
+pub fn center_of_mass(model: &Model, data: &mut Data, q: &[f64]) -> Vector3<f64> {
+    forward_kinematics_positions(model, data, q);
+    subtree_masses(model, data);
+    data.com
+}
+
+/// CoM Jacobian `J_com` (3×nv, world axes) in `data.com_jacobian`; also updates `data.com`.
+/// Column `k` of joint `i`: `(m_i S_k,lin + S_k,ang × Σ_i m c) / m` over the subtree of `i`.
+pub fn com_jacobian<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> &'d Matrix3xX<f64> {
+    compute_joint_jacobians(model, data, q);
+    let mass = subtree_masses(model, data);
+    for k in 0..model.nv {
+        let body = model.dof_joint[k];
+        let column = data.joint_jacobian.column(k);
+        let linear: Vector3<f64> = column.fixed_rows::<3>(0).into();
+        let angular: Vector3<f64> = column.fixed_rows::<3>(3).into();
+        let velocity =
+            (linear * data.subtree_mass[body] + angular.cross(&data.subtree_moment[body])) / mass;
+        data.com_jacobian.set_column(k, &velocity);
+    }
+    &data.com_jacobian
+}
+
+/// CoM bias acceleration `J̇_com v` (world), in `data.com_bias_acceleration`: the mass-weighted
+/// classical acceleration of every body's centre of mass with q̈ = 0.
+pub fn com_bias_acceleration(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) -> Vector3<f64> {
+    forward_kinematics_bias(model, data, q, v);
+    let mass = subtree_masses(model, data);
+    let mut sum = Vector3::zeros();
+    for i in 0..model.njoints() {
+        let inertia = &model.inertias[i];
+        let (v_i, a_i, c) = (&data.v[i], &data.a[i], &inertia.lever);
+        let point_acceleration = a_i.point_velocity(c) + v_i.angular.cross(&v_i.point_velocity(c));
+        sum += data.o_m_i[i].rotation * point_acceleration * inertia.mass;
+    }
+    data.com_bias_acceleration = if mass > 0.0 {
+        sum / mass
+    } else {
+        Vector3::zeros()
+    };
+    data.com_bias_acceleration
+}

@@ -1,0 +1,43 @@
+//! Composite-rigid-body algorithm for the joint-space inertia matrix `M(q)`
+//! (Featherstone, *RBDA* Table 6.2, `HandC`), in world coordinates as Pinocchio does:
+//! with the motion subspaces and composite inertias all in the world frame, entry
+//! `M[j, k] = S_jᵀ (I^c_i S_k)` needs no transform along the support chain, and only the
+//! entries of ancestor pairs are visited (branch-induced sparsity).
+
+use crate::data::Data;
+use crate::jacobian::update_joint_columns;
+use crate::kinematics::update_placement;
+use crate::model::Model;
+use nalgebra::{DMatrix, Vector6};
+
+/// Placements, world joint columns and the composite inertia `data.ycrb[i]` of every subtree
+/// (world frame, about the world origin).
+pub fn composite_inertias(model: &Model, data: &mut Data, q: &[f64]) {
+    for i in 0..model.njoints() {
+        update_placement(model, data, i, q);
+        update_joint_columns(model, data, i);
+        data.ycrb[i] = model.inertias[i].transformed(&data.o_m_i[i]).matrix();
+    }
+    for i in (0..model.njoints()).rev() {
+        if let Some(p) = model.joints[i].parent {
+            let child = data.ycrb[i];
+            data.ycrb[p] += child;
+        }
+    }
+}
+
+/// Joint-space inertia matrix `M(q)` (full, symmetric) in `data.mass_matrix`.
+pub fn crba<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> &'d DMatrix<f64> {
+    composite_inertias(model, data, q);
+    for k in 0..model.nv {
+        let body = model.dof_joint[k];
+        let column: Vector6<f64> = data.joint_jacobian.column(k).into();
+        let force = data.ycrb[body] * column;
+        for j in model.dof_support(k) {
+            let m_jk = data.joint_jacobian.column(j).dot(&force);
+            data.mass_matrix[(j, k)] = m_jk;
+            data.mass_matrix[(k, j)] = m_jk;
+        }
+    }
+    &data.mass_matrix
+}

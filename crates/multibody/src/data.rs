@@ -1,0 +1,91 @@
+//! Every buffer the algorithms write, allocated once per model (Pinocchio's `Data`).
+
+use crate::model::Model;
+use crate::spatial::{Force, Motion, Se3};
+use nalgebra::{DMatrix, DVector, Matrix3xX, Matrix6, Matrix6xX, Vector3, Vector6};
+
+/// Workspace and results of the algorithms for one [`Model`]. Creating it allocates;
+/// the algorithms then allocate nothing.
+#[derive(Clone, Debug)]
+pub struct Data {
+    /// Placement of each joint frame in its parent body (`liMi`).
+    pub li_m_i: Vec<Se3>,
+    /// Placement of each joint frame in the world (`oMi`).
+    pub o_m_i: Vec<Se3>,
+    /// Body twists in body frames.
+    pub v: Vec<Motion>,
+    /// Body spatial accelerations in body frames (without gravity).
+    pub a: Vec<Motion>,
+    /// Body spatial accelerations with the gravity offset `-g` at the root (RNEA, ABA).
+    pub a_gf: Vec<Motion>,
+    /// Body forces in body frames (RNEA).
+    pub f: Vec<Force>,
+    /// Placement of each frame in the world.
+    pub o_m_f: Vec<Se3>,
+    /// Motion subspace of every DoF in world coordinates, at the world origin (Pinocchio's `J`).
+    pub joint_jacobian: Matrix6xX<f64>,
+    /// Composite rigid-body inertia of each subtree, world coordinates, about the world origin.
+    pub ycrb: Vec<Matrix6<f64>>,
+    /// Joint-space inertia matrix `M(q)`, full and symmetric.
+    pub mass_matrix: DMatrix<f64>,
+    /// Generalized forces (RNEA output, nonlinear effects, gravity torques).
+    pub tau: DVector<f64>,
+    pub nonlinear_effects: DVector<f64>,
+    pub gravity_torques: DVector<f64>,
+    /// Generalized accelerations (ABA output).
+    pub ddq: DVector<f64>,
+    /// Centre of mass, its Jacobian and its bias acceleration `J̇_com v`.
+    pub com: Vector3<f64>,
+    pub com_jacobian: Matrix3xX<f64>,
+    pub com_bias_acceleration: Vector3<f64>,
+    /// Mass and first moment `Σ m c` (world) of each subtree.
+    pub subtree_mass: Vec<f64>,
+    pub subtree_moment: Vec<Vector3<f64>>,
+    /// Centroidal momentum matrix `A_G`.
+    pub centroidal: Matrix6xX<f64>,
+    /// ABA articulated inertias and bias forces (body frames).
+    pub(crate) articulated_inertia: Vec<Matrix6<f64>>,
+    pub(crate) articulated_bias: Vec<Vector6<f64>>,
+    /// ABA `U = I^A S` per DoF and `u = τ - Sᵀ p^A`.
+    pub(crate) aba_u: Matrix6xX<f64>,
+    pub(crate) aba_small_u: DVector<f64>,
+    /// ABA `D⁻¹` for each joint (top-left `nv × nv` block used).
+    pub(crate) aba_dinv: Vec<Matrix6<f64>>,
+    /// Sparse `Lᵀ D L` factors of `M` (unit `L` below the diagonal, `D` on it).
+    pub(crate) ltdl: DMatrix<f64>,
+}
+
+impl Data {
+    pub fn new(model: &Model) -> Data {
+        let nb = model.njoints();
+        let nv = model.nv;
+        Data {
+            li_m_i: vec![Se3::identity(); nb],
+            o_m_i: vec![Se3::identity(); nb],
+            v: vec![Motion::zero(); nb],
+            a: vec![Motion::zero(); nb],
+            a_gf: vec![Motion::zero(); nb],
+            f: vec![Force::zero(); nb],
+            o_m_f: vec![Se3::identity(); model.frames.len()],
+            joint_jacobian: Matrix6xX::zeros(nv),
+            ycrb: vec![Matrix6::zeros(); nb],
+            mass_matrix: DMatrix::zeros(nv, nv),
+            tau: DVector::zeros(nv),
+            nonlinear_effects: DVector::zeros(nv),
+            gravity_torques: DVector::zeros(nv),
+            ddq: DVector::zeros(nv),
+            com: Vector3::zeros(),
+            com_jacobian: Matrix3xX::zeros(nv),
+            com_bias_acceleration: Vector3::zeros(),
+            subtree_mass: vec![0.0; nb],
+            subtree_moment: vec![Vector3::zeros(); nb],
+            centroidal: Matrix6xX::zeros(nv),
+            articulated_inertia: vec![Matrix6::zeros(); nb],
+            articulated_bias: vec![Vector6::zeros(); nb],
+            aba_u: Matrix6xX::zeros(nv),
+            aba_small_u: DVector::zeros(nv),
+            aba_dinv: vec![Matrix6::zeros(); nb],
+            ltdl: DMatrix::zeros(nv, nv),
+        }
+    }
+}

@@ -1,0 +1,88 @@
+//! Typed errors of model loading and state checking. Each message names the file and the
+//! offending link or joint, on one line.
+
+use std::path::PathBuf;
+use thiserror::Error;
+
+/// Why a URDF could not become a [`crate::Model`].
+#[derive(Debug, Error)]
+pub enum ModelError {
+    #[error("{path}: cannot read file: {source}")]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{path}: not a valid URDF: {message}")]
+    Parse { path: PathBuf, message: String },
+    #[error("{path}: the robot has no links")]
+    NoLinks { path: PathBuf },
+    #[error("{path}: several root links (links without a parent joint): {roots}")]
+    SeveralRoots { path: PathBuf, roots: String },
+    #[error("{path}: the joints form a cycle through link '{link}'")]
+    Cycle { path: PathBuf, link: String },
+    #[error("{path}: link '{link}' is the child of two joints, '{first}' and '{second}'")]
+    TwoParents {
+        path: PathBuf,
+        link: String,
+        first: String,
+        second: String,
+    },
+    #[error("{path}: joint '{joint}' names link '{link}', which does not exist")]
+    MissingLink {
+        path: PathBuf,
+        joint: String,
+        link: String,
+    },
+    #[error("{path}: duplicate link name '{name}'")]
+    DuplicateLink { path: PathBuf, name: String },
+    #[error("{path}: duplicate joint name '{name}'")]
+    DuplicateJoint { path: PathBuf, name: String },
+    #[error("{path}: link '{link}': mass {mass} must be finite and non-negative")]
+    BadMass {
+        path: PathBuf,
+        link: String,
+        mass: f64,
+    },
+    #[error("{path}: link '{link}': inertia {reason}")]
+    BadInertia {
+        path: PathBuf,
+        link: String,
+        reason: String,
+    },
+    #[error("{path}: {item}: {what} is not finite")]
+    NonFinite {
+        path: PathBuf,
+        item: String,
+        what: &'static str,
+    },
+    #[error("{path}: joint '{joint}': axis is zero")]
+    ZeroAxis { path: PathBuf, joint: String },
+    #[error("{path}: joint '{joint}': type '{kind}' {why}")]
+    UnsupportedJoint {
+        path: PathBuf,
+        joint: String,
+        kind: String,
+        why: &'static str,
+    },
+    #[error("{path}: root axis {axis:?} must be finite and non-zero")]
+    BadRootAxis { path: PathBuf, axis: [f64; 3] },
+}
+
+/// Why a state vector does not fit a model.
+#[derive(Debug, Error, PartialEq)]
+pub enum StateError {
+    #[error("{name} has {got} entries, the model needs {expected}")]
+    WrongLength {
+        name: &'static str,
+        got: usize,
+        expected: usize,
+    },
+    #[error("{name}[{index}] is not finite")]
+    NonFinite { name: &'static str, index: usize },
+    #[error("{name}: quaternion of joint '{joint}' has norm {norm}, expected 1")]
+    NotUnitQuaternion {
+        name: &'static str,
+        joint: String,
+        norm: f64,
+    },
+}

@@ -1,0 +1,95 @@
+//! Forward kinematics: placements, body twists and body accelerations, one forward pass
+//! over the tree (Featherstone, *RBDA* §4.1).
+
+use crate::data::Data;
+use crate::model::Model;
+use crate::spatial::{Motion, Se3};
+
+/// `liMi = placement · X_J(q_i)` and `oMi = oMλ(i) · liMi` for joint `i`.
+#[inline]
+pub(crate) fn update_placement(model: &Model, data: &mut Data, i: usize, q: &[f64]) {
+    let joint = &model.joints[i];
+    let li_m_i = joint.placement.compose(
+        &joint
+            .kind
+            .transform(&q[joint.idx_q..joint.idx_q + joint.nq()]),
+    );
+    data.o_m_i[i] = match joint.parent {
+        Some(p) => data.o_m_i[p].compose(&li_m_i),
+        None => li_m_i,
+    };
+    data.li_m_i[i] = li_m_i;
+}
+
+/// Twist of the parent body, zero for the world.
+#[inline]
+pub(crate) fn parent_motion(values: &[Motion], parent: Option<usize>, world: Motion) -> Motion {
+    parent.map_or(world, |p| values[p])
+}
+
+/// Placements `oMi` of every body.
+pub fn forward_kinematics_positions(model: &Model, data: &mut Data, q: &[f64]) {
+    for i in 0..model.njoints() {
+        update_placement(model, data, i, q);
+    }
+}
+
+/// Placements, twists `v_i` and accelerations `a_i` (body frames, no gravity) of every body.
+pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64], v: &[f64], a: &[f64]) {
+    forward_kinematics_impl(model, data, q, v, Some(a));
+}
+
+/// Forward kinematics with zero generalized acceleration: `data.a` then holds the bias
+/// accelerations `J̇ v` of every body.
+pub fn forward_kinematics_bias(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) {
+    forward_kinematics_impl(model, data, q, v, None);
+}
+
+fn forward_kinematics_impl(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    v: &[f64],
+    a: Option<&[f64]>,
+) {
+    for i in 0..model.njoints() {
+        update_placement(model, data, i, q);
+        let joint = &model.joints[i];
+        let dofs = joint.idx_v..joint.idx_v + joint.nv();
+        let v_joint = joint.kind.velocity(&v[dofs.clone()]);
+        let x = data.li_m_i[i];
+        let v_i = x.act_inv_motion(&parent_motion(&data.v, joint.parent, Motion::zero())) + v_joint;
+        let mut a_i = x.act_inv_motion(&parent_motion(&data.a, joint.parent, Motion::zero()))
+            + v_i.cross_motion(&v_joint);
+        if let Some(a) = a {
+            a_i = a_i + joint.kind.velocity(&a[dofs]);
+        }
+        data.v[i] = v_i;
+        data.a[i] = a_i;
+    }
+}
+
+/// Placement of every frame in the world from the body placements `data.o_m_i`.
+pub fn update_frame_placements(model: &Model, data: &mut Data) {
+    for (f, frame) in model.frames.iter().enumerate() {
+        data.o_m_f[f] = frame_placement(data, frame.body, &frame.placement);
+    }
+}
+
+#[inline]
+pub(crate) fn frame_placement(data: &Data, body: Option<usize>, placement: &Se3) -> Se3 {
+    match body {
+        Some(b) => data.o_m_i[b].compose(placement),
+        None => *placement,
+    }
+}
+
+/// Kinetic energy `½ vᵀ M v = Σ ½ v_iᵀ I_i v_i` from the twists of the last forward kinematics.
+pub fn kinetic_energy(model: &Model, data: &Data) -> f64 {
+    model
+        .inertias
+        .iter()
+        .zip(&data.v)
+        .map(|(inertia, v)| inertia.kinetic_energy(v))
+        .sum()
+}

@@ -1,0 +1,51 @@
+//! Rigid-body dynamics of URDF robots on fixed-size spatial algebra.
+//!
+//! # Conventions
+//! - SI units, `f64`, z up, gravity `(0, 0, -9.81)`.
+//! - Free-flyer root as in Pinocchio: `q = [x, y, z, qx, qy, qz, qw, joints…]`,
+//!   `v = [linear, angular (both in the base frame), joints…]`. Continuous joints take one
+//!   angle (`nq = 1`).
+//! - Joints depth-first from the root, siblings by joint name; fixed joints merged into their
+//!   parent body, their links kept as frames.
+//! - Frame Jacobians 6×nv, linear rows first, at the frame origin with world-aligned axes;
+//!   bias accelerations `J̇ v` in the same convention (classical acceleration).
+//! - Centroidal momentum matrix 6×nv about the CoM, world axes, linear rows first.
+//!
+//! An immutable [`Model`] comes from [`load_urdf`]; a [`Data`] holds every buffer; the
+//! algorithms take `(&Model, &mut Data, …)` and allocate nothing.
+
+pub mod aba;
+pub mod centroidal;
+pub mod cholesky;
+pub mod com;
+pub mod crba;
+pub mod data;
+pub mod error;
+pub mod integrate;
+pub mod jacobian;
+pub mod joint;
+pub mod kinematics;
+pub mod model;
+pub mod rnea;
+pub mod spatial;
+pub mod state;
+pub mod urdf;
+
+pub use aba::aba;
+pub use centroidal::centroidal_momentum_matrix;
+pub use com::{center_of_mass, com_bias_acceleration, com_jacobian};
+pub use crba::crba;
+pub use data::Data;
+pub use error::{ModelError, StateError};
+pub use integrate::integrate;
+pub use jacobian::{
+    compute_frame_jacobian, compute_joint_jacobians, frame_bias_acceleration, frame_jacobian,
+};
+pub use joint::JointKind;
+pub use kinematics::{
+    forward_kinematics, forward_kinematics_bias, forward_kinematics_positions, kinetic_energy,
+    update_frame_placements,
+};
+pub use model::{Frame, Joint, JointLimits, Model, Root};
+pub use rnea::{gravity_torques, nonlinear_effects, rnea};
+pub use urdf::{load_urdf, load_urdf_str, load_urdf_with, LoadOptions};

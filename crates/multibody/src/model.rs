@@ -1,0 +1,178 @@
+//! The immutable kinematic tree: what a URDF fixes, independent of any state.
+
+use crate::joint::JointKind;
+use crate::spatial::{Inertia, Se3};
+use nalgebra::Vector3;
+
+/// Standard gravity, z up.
+pub const GRAVITY: Vector3<f64> = Vector3::new(0.0, 0.0, -9.81);
+
+/// One movable joint and the (merged) body it carries. Joint `i` moves body `i`.
+#[derive(Clone, Debug)]
+pub struct Joint {
+    pub name: String,
+    pub kind: JointKind,
+    /// Parent body, `None` for a joint attached to the world.
+    pub parent: Option<usize>,
+    /// Placement of the joint frame in the parent body frame (the URDF `<origin>`,
+    /// composed with any fixed joints merged on the way).
+    pub placement: Se3,
+    pub idx_q: usize,
+    pub idx_v: usize,
+    /// The URDF `<mimic joint=…>` this joint follows; Saffron loads it as independent.
+    pub mimic: Option<String>,
+    pub limits: JointLimits,
+}
+
+impl Joint {
+    pub fn nq(&self) -> usize {
+        self.kind.nq()
+    }
+
+    pub fn nv(&self) -> usize {
+        self.kind.nv()
+    }
+}
+
+/// URDF `<limit>`; absent values are 0 for effort/velocity and ±∞ for positions.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct JointLimits {
+    pub lower: f64,
+    pub upper: f64,
+    pub effort: f64,
+    pub velocity: f64,
+}
+
+impl Default for JointLimits {
+    fn default() -> Self {
+        Self {
+            lower: f64::NEG_INFINITY,
+            upper: f64::INFINITY,
+            effort: 0.0,
+            velocity: 0.0,
+        }
+    }
+}
+
+/// A named frame rigidly attached to a body: every URDF link is one.
+#[derive(Clone, Debug)]
+pub struct Frame {
+    pub name: String,
+    /// The body carrying the frame, `None` for frames welded to the world.
+    pub body: Option<usize>,
+    /// Placement of the frame in the body's joint frame (or in the world).
+    pub placement: Se3,
+}
+
+/// How the URDF's root link is attached to the world.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Root {
+    /// Welded to the world.
+    Fixed,
+    /// Floating base (Pinocchio's `JointModelFreeFlyer`).
+    FreeFlyer,
+    /// One prismatic joint along a world axis.
+    Prismatic(Vector3<f64>),
+    /// One revolute joint about a world axis.
+    Revolute(Vector3<f64>),
+}
+
+/// An immutable multibody model. Joints are ordered depth-first, so `parent < child`.
+#[derive(Clone, Debug)]
+pub struct Model {
+    pub name: String,
+    pub joints: Vec<Joint>,
+    /// Spatial inertia of each body in its joint frame.
+    pub inertias: Vec<Inertia>,
+    pub frames: Vec<Frame>,
+    pub nq: usize,
+    pub nv: usize,
+    /// Parent of each degree of freedom in the tree of DoFs (Featherstone's λ for the
+    /// sparse factorization of M, *RBDA* §6.5).
+    pub dof_parent: Vec<Option<usize>>,
+    /// The joint owning each degree of freedom.
+    pub dof_joint: Vec<usize>,
+    pub gravity: Vector3<f64>,
+}
+
+impl Model {
+    /// Builds the derived index tables from joints, inertias and frames.
+    pub(crate) fn assemble(
+        name: String,
+        mut joints: Vec<Joint>,
+        inertias: Vec<Inertia>,
+        frames: Vec<Frame>,
+    ) -> Model {
+        let (mut nq, mut nv) = (0, 0);
+        let mut dof_parent = Vec::new();
+        let mut dof_joint = Vec::new();
+        for i in 0..joints.len() {
+            joints[i].idx_q = nq;
+            joints[i].idx_v = nv;
+            let parent_last_dof = joints[i]
+                .parent
+                .map(|p| joints[p].idx_v + joints[p].nv() - 1);
+            for k in 0..joints[i].nv() {
+                dof_parent.push(if k == 0 {
+                    parent_last_dof
+                } else {
+                    Some(nv + k - 1)
+                });
+                dof_joint.push(i);
+            }
+            nq += joints[i].nq();
+            nv += joints[i].nv();
+        }
+        Model {
+            name,
+            joints,
+            inertias,
+            frames,
+            nq,
+            nv,
+            dof_parent,
+            dof_joint,
+            gravity: GRAVITY,
+        }
+    }
+
+    pub fn njoints(&self) -> usize {
+        self.joints.len()
+    }
+
+    /// Total mass of the moving bodies (bodies welded to the world do not count).
+    pub fn total_mass(&self) -> f64 {
+        self.inertias.iter().map(|i| i.mass).sum()
+    }
+
+    pub fn joint_id(&self, name: &str) -> Option<usize> {
+        self.joints.iter().position(|j| j.name == name)
+    }
+
+    pub fn frame_id(&self, name: &str) -> Option<usize> {
+        self.frames.iter().position(|f| f.name == name)
+    }
+
+    /// True when the root is a free-flyer (the first joint floats).
+    pub fn is_floating(&self) -> bool {
+        self.joints
+            .first()
+            .is_some_and(|j| j.kind == JointKind::FreeFlyer)
+    }
+
+    /// The neutral configuration: zeros, identity quaternion for a free-flyer.
+    pub fn neutral(&self) -> nalgebra::DVector<f64> {
+        let mut q = nalgebra::DVector::zeros(self.nq);
+        for j in &self.joints {
+            if j.kind == JointKind::FreeFlyer {
+                q[j.idx_q + 6] = 1.0;
+            }
+        }
+        q
+    }
+
+    /// The degrees of freedom from `dof` up to the root, `dof` first.
+    pub fn dof_support(&self, dof: usize) -> impl Iterator<Item = usize> + '_ {
+        std::iter::successors(Some(dof), move |&k| self.dof_parent[k])
+    }
+}

@@ -27,6 +27,7 @@ pub mod joint;
 pub mod kinematics;
 pub mod model;
 pub mod rnea;
+pub mod sampling;
 pub mod spatial;
 pub mod state;
 pub mod urdf;
@@ -46,6 +47,7 @@ pub use kinematics::{
     forward_kinematics, forward_kinematics_bias, forward_kinematics_positions, kinetic_energy,
     update_frame_placements,
 };
-pub use model::{Frame, Joint, JointLimits, Model, Root};
+pub use model::{Frame, Joint, JointLimits, Mimic, Model, Root};
 pub use rnea::{gravity_torques, nonlinear_effects, rnea};
+pub use sampling::{random_configuration, random_tangent};
 pub use urdf::{load_urdf, load_urdf_str, load_urdf_with, LoadOptions};

@@ -19,8 +19,8 @@ pub struct Joint {
     pub placement: Se3,
     pub idx_q: usize,
     pub idx_v: usize,
-    /// The URDF `<mimic joint=…>` this joint follows; Saffron loads it as independent.
-    pub mimic: Option<String>,
+    /// The URDF `<mimic>` this joint carries; Saffron loads it as an independent joint.
+    pub mimic: Option<Mimic>,
     pub limits: JointLimits,
 }
 
@@ -32,6 +32,14 @@ impl Joint {
     pub fn nv(&self) -> usize {
         self.kind.nv()
     }
+}
+
+/// URDF `<mimic joint multiplier offset>`: `q = multiplier · q_joint + offset` on the robot.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Mimic {
+    pub joint: String,
+    pub multiplier: f64,
+    pub offset: f64,
 }
 
 /// URDF `<limit>`; absent values are 0 for effort/velocity and ±∞ for positions.

@@ -6,7 +6,7 @@
 
 use crate::error::ModelError;
 use crate::joint::JointKind;
-use crate::model::{Frame, Joint, JointLimits, Model, Root};
+use crate::model::{Frame, Joint, JointLimits, Mimic, Model, Root};
 use crate::spatial::{Inertia, Se3};
 use nalgebra::{Matrix3, SymmetricEigen, Unit, Vector3};
 use std::collections::HashMap;
@@ -263,7 +263,11 @@ impl<'a> Builder<'a> {
                 placement,
                 idx_q: 0,
                 idx_v: 0,
-                mimic: joint.mimic.as_ref().map(|m| m.joint.clone()),
+                mimic: joint.mimic.as_ref().map(|m| Mimic {
+                    joint: m.joint.clone(),
+                    multiplier: m.multiplier.unwrap_or(1.0),
+                    offset: m.offset.unwrap_or(0.0),
+                }),
                 limits: limits(joint),
             });
             inertias.push(link_inertia(&self.robot.links[child]));

@@ -1,0 +1,146 @@
+//! `saffron bench`: median time per call of each multibody algorithm over random states.
+//!
+//! Each algorithm runs over all states once to warm up, then `rounds` times; a round's time
+//! divided by the number of states is one sample, and the median sample is reported.
+
+use crate::input::load_model;
+use clap::Args;
+use nalgebra::{DVector, Matrix3xX, Matrix6xX};
+use rand::rngs::StdRng;
+use rand::SeedableRng;
+use saffron_multibody::{self as mb, Data, Model};
+use serde_json::{json, Map};
+use std::hint::black_box;
+use std::path::PathBuf;
+use std::time::Instant;
+
+#[derive(Args)]
+pub struct BenchArgs {
+    /// The robot's URDF file.
+    model: PathBuf,
+    /// How the root link is attached (see `saffron inspect --help`).
+    #[arg(long, default_value = "fixed")]
+    root: String,
+    /// Number of random states (at least 1000).
+    #[arg(long, default_value_t = 1000)]
+    states: usize,
+    /// Number of timed rounds over all states.
+    #[arg(long, default_value_t = 21)]
+    rounds: usize,
+    /// Accept inertias that break the triangle inequality.
+    #[arg(long)]
+    allow_unphysical_inertia: bool,
+    /// Print JSON (otherwise a table).
+    #[arg(long)]
+    json: bool,
+}
+
+struct State {
+    q: DVector<f64>,
+    v: DVector<f64>,
+    a: DVector<f64>,
+    tau: DVector<f64>,
+}
+
+type Algorithm = fn(&Model, &mut Data, &State);
+
+/// The timed algorithms, by the names `saffron bench` reports.
+const ALGORITHMS: [(&str, Algorithm); 9] = [
+    ("fk", |m, d, s| {
+        mb::forward_kinematics(m, d, s.q.as_slice(), s.v.as_slice(), s.a.as_slice())
+    }),
+    ("crba", |m, d, s| {
+        mb::crba(m, d, s.q.as_slice());
+    }),
+    ("rnea", |m, d, s| {
+        mb::rnea(m, d, s.q.as_slice(), s.v.as_slice(), s.a.as_slice());
+    }),
+    ("nle", |m, d, s| {
+        mb::nonlinear_effects(m, d, s.q.as_slice(), s.v.as_slice());
+    }),
+    ("aba", |m, d, s| {
+        mb::aba(m, d, s.q.as_slice(), s.v.as_slice(), s.tau.as_slice());
+    }),
+    ("jacobians", |m, d, s| {
+        mb::compute_joint_jacobians(m, d, s.q.as_slice())
+    }),
+    ("com_jacobian", |m, d, s| {
+        mb::com_jacobian(m, d, s.q.as_slice());
+    }),
+    ("centroidal", |m, d, s| {
+        mb::centroidal_momentum_matrix(m, d, s.q.as_slice());
+    }),
+    ("crba_cholesky", |m, d, s| {
+        mb::crba(m, d, s.q.as_slice());
+        mb::cholesky::decompose(m, d);
+    }),
+];
+
+fn median(mut samples: Vec<f64>) -> f64 {
+    samples.sort_by(f64::total_cmp);
+    samples[samples.len() / 2]
+}
+
+fn time_per_call(
+    model: &Model,
+    data: &mut Data,
+    states: &[State],
+    rounds: usize,
+    f: Algorithm,
+) -> f64 {
+    let round = |data: &mut Data| {
+        let start = Instant::now();
+        for s in states {
+            f(model, black_box(&mut *data), black_box(s));
+        }
+        start.elapsed().as_nanos() as f64 / states.len() as f64
+    };
+    round(data);
+    median((0..rounds).map(|_| round(data)).collect())
+}
+
+pub fn run(args: &BenchArgs) -> Result<String, String> {
+    if args.states < 1000 {
+        return Err(format!(
+            "--states: {} is below the minimum of 1000",
+            args.states
+        ));
+    }
+    if args.rounds == 0 {
+        return Err("--rounds: must be at least 1".into());
+    }
+    let model = load_model(&args.model, &args.root, args.allow_unphysical_inertia)?;
+    let mut rng = StdRng::seed_from_u64(2026);
+    let states: Vec<State> = (0..args.states)
+        .map(|_| State {
+            q: mb::random_configuration(&model, &mut rng),
+            v: mb::random_tangent(&model, &mut rng, 2.0),
+            a: mb::random_tangent(&model, &mut rng, 2.0),
+            tau: mb::random_tangent(&model, &mut rng, 20.0),
+        })
+        .collect();
+    let mut data = Data::new(&model);
+    // Touch the outputs once so they are not optimized out.
+    black_box((Matrix6xX::<f64>::zeros(0), Matrix3xX::<f64>::zeros(0)));
+    let mut medians = Map::new();
+    for (name, f) in ALGORITHMS {
+        let ns = time_per_call(&model, &mut data, &states, args.rounds, f);
+        medians.insert(name.to_string(), json!((ns * 10.0).round() / 10.0));
+    }
+    if args.json {
+        let out = json!({
+            "robot": model.name, "urdf": args.model.display().to_string(), "root": args.root,
+            "nq": model.nq, "nv": model.nv, "states": args.states, "rounds": args.rounds,
+            "median_ns": medians,
+        });
+        return serde_json::to_string_pretty(&out).map_err(|e| e.to_string());
+    }
+    let mut text = format!(
+        "{} (nq = {}, nv = {}), median ns per call over {} states\n",
+        model.name, model.nq, model.nv, args.states
+    );
+    for (name, ns) in &medians {
+        text += &format!("{name:<14} {ns:>10}\n");
+    }
+    Ok(text.trim_end().to_string())
+}

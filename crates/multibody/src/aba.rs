@@ -6,7 +6,7 @@ use crate::joint::MotionSubspace;
 use crate::kinematics::{parent_motion, update_placement};
 use crate::model::Model;
 use crate::rnea::world_acceleration;
-use crate::spatial::{Motion, Se3};
+use crate::spatial::{Force, Motion, Se3};
 use nalgebra::{DVector, Matrix6, Vector6};
 
 /// Forward dynamics: generalized accelerations for torques `tau`, in `data.ddq`.
@@ -78,10 +78,10 @@ fn articulated_bodies_backward(model: &Model, data: &mut Data, tau: &[f64]) {
             }
         };
         if let Some(p) = joint.parent {
-            let x = data.li_m_i[i].force_action_matrix();
-            let c = data.a[i].to_vector();
-            data.articulated_inertia[p] += x * ia_passed * x.transpose();
-            data.articulated_bias[p] += x * (pa_passed + ia_passed * c);
+            let x = data.li_m_i[i];
+            let bias = Force::from_vector(&(pa_passed + ia_passed * data.a[i].to_vector()));
+            data.articulated_inertia[p] += x.congruence_force(&ia_passed);
+            data.articulated_bias[p] += x.act_force(&bias).to_vector();
         }
     }
 }

@@ -3,8 +3,9 @@
 
 use crate::crba::composite_inertias;
 use crate::data::Data;
+use crate::jacobian::joint_column;
 use crate::model::Model;
-use nalgebra::{Matrix6xX, Vector3, Vector6};
+use nalgebra::{Matrix6xX, Vector3};
 
 /// `A_G` in `data.centroidal`; also updates `data.com`. Column `k` of joint `i` is the momentum
 /// `I^c_i S_k` of the subtree of `i`, moved from the world origin to the CoM.
@@ -16,10 +17,8 @@ pub fn centroidal_momentum_matrix<'d>(
     composite_inertias(model, data, q);
     let (mut mass, mut moment) = (0.0, Vector3::zeros());
     for i in (0..model.njoints()).filter(|&i| model.joints[i].parent.is_none()) {
-        // The composite inertia about the origin holds m (top-left) and m [c]× (bottom-left).
-        let y = &data.ycrb[i];
-        mass += y[(0, 0)];
-        moment += Vector3::new(y[(5, 1)], y[(3, 2)], y[(4, 0)]);
+        mass += data.ycrb[i].mass;
+        moment += data.ycrb[i].moment;
     }
     data.com = if mass > 0.0 {
         moment / mass
@@ -27,14 +26,11 @@ pub fn centroidal_momentum_matrix<'d>(
         Vector3::zeros()
     };
     for k in 0..model.nv {
-        let column: Vector6<f64> = data.joint_jacobian.column(k).into();
-        let momentum = data.ycrb[model.dof_joint[k]] * column;
-        let linear: Vector3<f64> = momentum.fixed_rows::<3>(0).into();
-        let angular: Vector3<f64> = momentum.fixed_rows::<3>(3).into();
-        let about_com = angular - data.com.cross(&linear);
+        let momentum = data.ycrb[model.dof_joint[k]].mul_motion(&joint_column(data, k));
+        let about_com = momentum.angular - data.com.cross(&momentum.linear);
         data.centroidal
             .fixed_view_mut::<3, 1>(0, k)
-            .copy_from(&linear);
+            .copy_from(&momentum.linear);
         data.centroidal
             .fixed_view_mut::<3, 1>(3, k)
             .copy_from(&about_com);

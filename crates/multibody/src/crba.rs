@@ -5,10 +5,12 @@
 //! entries of ancestor pairs are visited (branch-induced sparsity).
 
 use crate::data::Data;
+use crate::jacobian::joint_column;
 use crate::jacobian::update_joint_columns;
 use crate::kinematics::update_placement;
 use crate::model::Model;
-use nalgebra::{DMatrix, Vector6};
+use crate::spatial::OriginInertia;
+use nalgebra::DMatrix;
 
 /// Placements, world joint columns and the composite inertia `data.ycrb[i]` of every subtree
 /// (world frame, about the world origin).
@@ -16,7 +18,7 @@ pub fn composite_inertias(model: &Model, data: &mut Data, q: &[f64]) {
     for i in 0..model.njoints() {
         update_placement(model, data, i, q);
         update_joint_columns(model, data, i);
-        data.ycrb[i] = model.inertias[i].transformed(&data.o_m_i[i]).matrix();
+        data.ycrb[i] = OriginInertia::from_body(&model.inertias[i], &data.o_m_i[i]);
     }
     for i in (0..model.njoints()).rev() {
         if let Some(p) = model.joints[i].parent {
@@ -31,8 +33,9 @@ pub fn crba<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> &'d DMatrix<f64
     composite_inertias(model, data, q);
     for k in 0..model.nv {
         let body = model.dof_joint[k];
-        let column: Vector6<f64> = data.joint_jacobian.column(k).into();
-        let force = data.ycrb[body] * column;
+        let force = data.ycrb[body]
+            .mul_motion(&joint_column(data, k))
+            .to_vector();
         for j in model.dof_support(k) {
             let m_jk = data.joint_jacobian.column(j).dot(&force);
             data.mass_matrix[(j, k)] = m_jk;

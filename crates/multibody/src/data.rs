@@ -1,7 +1,7 @@
 //! Every buffer the algorithms write, allocated once per model (Pinocchio's `Data`).
 
 use crate::model::Model;
-use crate::spatial::{Force, Motion, Se3};
+use crate::spatial::{Force, Motion, OriginInertia, Se3};
 use nalgebra::{DMatrix, DVector, Matrix3xX, Matrix6, Matrix6xX, Vector3, Vector6};
 
 /// Workspace and results of the algorithms for one [`Model`]. Creating it allocates;
@@ -25,7 +25,7 @@ pub struct Data {
     /// Motion subspace of every DoF in world coordinates, at the world origin (Pinocchio's `J`).
     pub joint_jacobian: Matrix6xX<f64>,
     /// Composite rigid-body inertia of each subtree, world coordinates, about the world origin.
-    pub ycrb: Vec<Matrix6<f64>>,
+    pub ycrb: Vec<OriginInertia>,
     /// Joint-space inertia matrix `M(q)`, full and symmetric.
     pub mass_matrix: DMatrix<f64>,
     /// Generalized forces (RNEA output, nonlinear effects, gravity torques).
@@ -53,6 +53,8 @@ pub struct Data {
     pub(crate) aba_dinv: Vec<Matrix6<f64>>,
     /// Sparse `Lᵀ D L` factors of `M` (unit `L` below the diagonal, `D` on it).
     pub(crate) ltdl: DMatrix<f64>,
+    /// One column of the factors gathered at a DoF's ancestors.
+    pub(crate) ltdl_scratch: Vec<f64>,
 }
 
 impl Data {
@@ -68,7 +70,7 @@ impl Data {
             f: vec![Force::zero(); nb],
             o_m_f: vec![Se3::identity(); model.frames.len()],
             joint_jacobian: Matrix6xX::zeros(nv),
-            ycrb: vec![Matrix6::zeros(); nb],
+            ycrb: vec![OriginInertia::default(); nb],
             mass_matrix: DMatrix::zeros(nv, nv),
             tau: DVector::zeros(nv),
             nonlinear_effects: DVector::zeros(nv),
@@ -86,6 +88,7 @@ impl Data {
             aba_small_u: DVector::zeros(nv),
             aba_dinv: vec![Matrix6::zeros(); nb],
             ltdl: DMatrix::zeros(nv, nv),
+            ltdl_scratch: vec![0.0; nv],
         }
     }
 }

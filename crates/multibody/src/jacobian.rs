@@ -49,6 +49,16 @@ pub fn compute_joint_jacobians(model: &Model, data: &mut Data, q: &[f64]) {
     }
 }
 
+/// World-frame motion subspace column of DoF `k` as a twist.
+#[inline]
+pub(crate) fn joint_column(data: &Data, k: usize) -> Motion {
+    let column = data.joint_jacobian.column(k);
+    Motion::new(
+        column.fixed_rows::<3>(0).into(),
+        column.fixed_rows::<3>(3).into(),
+    )
+}
+
 /// The last DoF of a body, where its support chain starts.
 #[inline]
 pub(crate) fn last_dof(model: &Model, body: usize) -> usize {

@@ -98,6 +98,9 @@ pub struct Model {
     /// Parent of each degree of freedom in the tree of DoFs (Featherstone's λ for the
     /// sparse factorization of M, *RBDA* §6.5).
     pub dof_parent: Vec<Option<usize>>,
+    /// The strict ancestors of each degree of freedom, nearest first (the non-zero pattern
+    /// of its column of `M` above the diagonal).
+    pub dof_ancestors: Vec<Vec<usize>>,
     /// The joint owning each degree of freedom.
     pub dof_joint: Vec<usize>,
     pub gravity: Vector3<f64>,
@@ -131,6 +134,9 @@ impl Model {
             nq += joints[i].nq();
             nv += joints[i].nv();
         }
+        let dof_ancestors = (0..nv)
+            .map(|k| std::iter::successors(dof_parent[k], |&j| dof_parent[j]).collect())
+            .collect();
         Model {
             name,
             joints,
@@ -139,6 +145,7 @@ impl Model {
             nq,
             nv,
             dof_parent,
+            dof_ancestors,
             dof_joint,
             gravity: GRAVITY,
         }

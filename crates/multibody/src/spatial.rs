@@ -120,6 +120,30 @@ impl Se3 {
         }
     }
 
+    /// A 6×6 articulated inertia (motion → force, frame `b`) seen from frame `a`:
+    /// `X* I Xᵀ*` with `X*` the force action of `aMb`, computed by blocks — rotate each 3×3
+    /// block, then shift by `P = [p]×`:
+    /// `[[A, B − A P], [(B − A P)ᵀ, D + P B + (P B)ᵀ − P A P]]`.
+    pub fn congruence_force(&self, inertia: &Matrix6<f64>) -> Matrix6<f64> {
+        let r = self.rotation;
+        let block = |i: usize, j: usize| -> Matrix3<f64> {
+            r * inertia.fixed_view::<3, 3>(i, j) * r.transpose()
+        };
+        let (a, b, d) = (block(0, 0), block(0, 3), block(3, 3));
+        let p = skew(&self.translation);
+        let ap = a * p;
+        let top_right = b - ap;
+        let pb = p * b;
+        let bottom_right = d + pb + pb.transpose() - p * ap;
+        let mut out = Matrix6::zeros();
+        out.fixed_view_mut::<3, 3>(0, 0).copy_from(&a);
+        out.fixed_view_mut::<3, 3>(0, 3).copy_from(&top_right);
+        out.fixed_view_mut::<3, 3>(3, 0)
+            .copy_from(&top_right.transpose());
+        out.fixed_view_mut::<3, 3>(3, 3).copy_from(&bottom_right);
+        out
+    }
+
     /// The 6×6 matrix of [`Se3::act_force`] on `[force; torque]`.
     pub fn force_action_matrix(&self) -> Matrix6<f64> {
         let r = self.rotation;
@@ -366,6 +390,59 @@ impl Inertia {
     }
 }
 
+/// A spatial inertia about its frame's origin: mass, first moment `h = m c` and rotational
+/// inertia about the origin `Ī = I_c + m (|c|² I − c cᵀ)`. In this form rigidly joined bodies
+/// add parameter by parameter, which makes composite inertias cheap (as in Pinocchio).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct OriginInertia {
+    pub mass: f64,
+    pub moment: Vector3<f64>,
+    pub rotational: Matrix3<f64>,
+}
+
+impl Default for OriginInertia {
+    fn default() -> Self {
+        Self {
+            mass: 0.0,
+            moment: Vector3::zeros(),
+            rotational: Matrix3::zeros(),
+        }
+    }
+}
+
+impl OriginInertia {
+    /// The body `inertia` (in frame `b`) seen from frame `a`, about `a`'s origin, given `aMb`.
+    #[inline]
+    pub fn from_body(inertia: &Inertia, a_m_b: &Se3) -> Self {
+        let c = a_m_b.act_point(&inertia.lever);
+        let r = a_m_b.rotation;
+        let shift = (Matrix3::identity() * c.norm_squared() - c * c.transpose()) * inertia.mass;
+        OriginInertia {
+            mass: inertia.mass,
+            moment: c * inertia.mass,
+            rotational: r * inertia.rotational * r.transpose() + shift,
+        }
+    }
+
+    /// Momentum `Y v`: `[m v − h × ω; Ī ω + h × v]`.
+    #[inline]
+    pub fn mul_motion(&self, v: &Motion) -> Force {
+        Force {
+            linear: v.linear * self.mass - self.moment.cross(&v.angular),
+            angular: self.rotational * v.angular + self.moment.cross(&v.linear),
+        }
+    }
+}
+
+impl std::ops::AddAssign for OriginInertia {
+    #[inline]
+    fn add_assign(&mut self, o: OriginInertia) {
+        self.mass += o.mass;
+        self.moment += o.moment;
+        self.rotational += o.rotational;
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -407,8 +484,18 @@ mod tests {
         let x = sample_se3();
         let world = i.transformed(&x).mul_motion(&x.act_motion(&v));
         assert!((world.to_vector() - x.act_force(&i.mul_motion(&v)).to_vector()).norm() < 1e-12);
+        let origin = OriginInertia::from_body(&i, &x);
+        assert!(
+            (origin.mul_motion(&x.act_motion(&v)).to_vector() - world.to_vector()).norm() < 1e-12
+        );
         let xf = x.force_action_matrix();
         let y_world = xf * i.matrix() * xf.transpose();
         assert!((y_world - i.transformed(&x).matrix()).norm() < 1e-12);
+        // An articulated inertia is a general symmetric 6×6: check the block congruence too.
+        let mut ia = i.matrix();
+        ia[(0, 4)] += 0.3;
+        ia[(4, 0)] += 0.3;
+        ia[(2, 2)] -= 0.7;
+        assert!((x.congruence_force(&ia) - xf * ia * xf.transpose()).norm() < 1e-12);
     }
 }

@@ -59,7 +59,11 @@ impl Worst {
         for (quantity, e) in &self.0 {
             eprintln!("{robot:>10} {quantity:<28} worst relative error {e:.2e}");
         }
-        let failing: Vec<_> = self.0.iter().filter(|(_, e)| e.is_nan() || **e > TOLERANCE).collect();
+        let failing: Vec<_> = self
+            .0
+            .iter()
+            .filter(|(_, e)| e.is_nan() || **e > TOLERANCE)
+            .collect();
         assert!(
             failing.is_empty(),
             "{robot}: above {TOLERANCE:e}: {failing:?}"

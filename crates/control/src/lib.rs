@@ -1,0 +1,12 @@
+//! Controllers written once over the MPTC task machinery ([`saffron_tasks`]).
+//!
+//! [`TaskForceController`] chooses joint torques so that the task forces it *estimates* equal
+//! the desired task forces (eq. 16). How contact forces enter the estimate is its
+//! [`Allocation`]: estimated from the planned contacts' acceleration assumption (eq. 13), or
+//! commanded as pseudo-inputs (eqs. 43–45). [`saff`] builds the paper's three controllers
+//! (Sec. V) from it.
+
+pub mod saff;
+pub mod task_force;
+
+pub use task_force::{Allocation, ControlError, TaskForceController};

@@ -1,0 +1,283 @@
+//! A controller that sets estimated task forces to desired task forces.
+//!
+//! With actuated joint torques `τ_j` entering as `Sᵀ τ_j` and contact wrenches `w` as `J_cᵀ w`,
+//! the actual task force of task `k` is `f_k = T_k (Sᵀ τ_j + J_cᵀ w)` (eqs. 15, 10). The contact
+//! wrench is not known when the torque is chosen, so it is either
+//! - **estimated** ([`Allocation::ContactEstimate`]): the planned contacts are assumed not to
+//!   accelerate (eq. 13 generalized, `J_c v̇ + J̇_c v = 0`), which gives
+//!   `w_est = T_c h − Λ_c J̇_c v − T_c Sᵀ τ_j`, affine in `τ_j` (for SAFF, eq. 13:
+//!   `w_2,est = m_2 g − τ_j` with z up); or
+//! - **commanded** ([`Allocation::PseudoControl`]): `w` is an input like `τ_j` — the paper's
+//!   "thruster in the foot" of Sec. V-B (eqs. 43–45) — and only `τ_j` is applied.
+//!
+//! Either way the estimated task forces are affine in the inputs `u`, `f_est = A u + c`, and the
+//! controller solves `A u = f_des − c` (in the least-squares sense when tasks and inputs do not
+//! match in number).
+
+use nalgebra::{DMatrix, DVector};
+use saffron_multibody::{Data, JointKind, Model};
+use saffron_tasks::mptc::{desired_task_force, lyapunov, update_task_dynamics};
+use saffron_tasks::{update_dynamics, Task, TaskError, TaskGains, TaskReference, TaskState};
+use thiserror::Error;
+
+/// How contact wrenches enter the estimated task forces.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Allocation {
+    /// Contact wrenches estimated from the planned contacts' zero-acceleration assumption.
+    ContactEstimate,
+    /// Contact wrenches treated as commanded pseudo-inputs (Sec. V-B).
+    PseudoControl,
+}
+
+#[derive(Debug, Error, PartialEq)]
+pub enum ControlError {
+    #[error("task {index}: {source}")]
+    Task { index: usize, source: TaskError },
+    #[error("contact {index}: {source}")]
+    Contact { index: usize, source: TaskError },
+    #[error("the task forces do not determine the inputs (singular allocation)")]
+    SingularAllocation,
+    #[error("expected {expected} references, got {got}")]
+    References { expected: usize, got: usize },
+}
+
+/// DoFs driven by joint torques: every joint but a free-flyer root and joints whose URDF effort
+/// limit is zero (SAFF's trunk rides a passive prismatic root).
+pub fn actuated_dofs(model: &Model) -> Vec<usize> {
+    model
+        .joints
+        .iter()
+        .filter(|j| j.kind != JointKind::FreeFlyer && j.limits.effort > 0.0)
+        .flat_map(|j| j.idx_v..j.idx_v + j.nv())
+        .collect()
+}
+
+/// Tasks with gains, planned contacts, and every buffer of one control cycle.
+#[derive(Clone, Debug)]
+pub struct TaskForceController {
+    pub tasks: Vec<(Task, TaskGains)>,
+    pub contacts: Vec<Task>,
+    pub allocation: Allocation,
+    pub actuated: Vec<usize>,
+    task_states: Vec<TaskState>,
+    contact_states: Vec<TaskState>,
+    /// `f_est = A u + c`: the allocation matrix, offset and desired forces, stacked over tasks.
+    a: DMatrix<f64>,
+    c: DVector<f64>,
+    desired: DVector<f64>,
+    desired_k: Vec<DVector<f64>>,
+    normal: DMatrix<f64>,
+    rhs: DVector<f64>,
+    /// `T_k J_cᵀ` of one task row, and the generalized-force row of one input.
+    row_contact: DVector<f64>,
+    /// Inputs `u = [τ_j; w]` and the commanded joint torques `τ_j` (the first part of `u`).
+    u: DVector<f64>,
+    torques: DVector<f64>,
+}
+
+impl TaskForceController {
+    pub fn new(
+        model: &Model,
+        tasks: Vec<(Task, TaskGains)>,
+        contacts: Vec<Task>,
+        allocation: Allocation,
+    ) -> Self {
+        let actuated = actuated_dofs(model);
+        let task_states: Vec<TaskState> = tasks
+            .iter()
+            .map(|(t, _)| TaskState::new(model, t))
+            .collect();
+        let contact_states: Vec<TaskState> =
+            contacts.iter().map(|t| TaskState::new(model, t)).collect();
+        let m: usize = tasks.iter().map(|(t, _)| t.dim()).sum();
+        let nc: usize = contacts.iter().map(Task::dim).sum();
+        let nu = actuated.len()
+            + if allocation == Allocation::PseudoControl {
+                nc
+            } else {
+                0
+            };
+        TaskForceController {
+            desired_k: tasks.iter().map(|(t, _)| DVector::zeros(t.dim())).collect(),
+            tasks,
+            contacts,
+            allocation,
+            task_states,
+            contact_states,
+            a: DMatrix::zeros(m, nu),
+            c: DVector::zeros(m),
+            desired: DVector::zeros(m),
+            normal: DMatrix::zeros(nu, nu),
+            rhs: DVector::zeros(nu),
+            row_contact: DVector::zeros(nc),
+            u: DVector::zeros(nu),
+            torques: DVector::zeros(actuated.len()),
+            actuated,
+        }
+    }
+
+    pub fn task_states(&self) -> &[TaskState] {
+        &self.task_states
+    }
+
+    pub fn contact_states(&self) -> &[TaskState] {
+        &self.contact_states
+    }
+
+    /// Desired task forces of the last cycle, one vector per task.
+    pub fn desired_task_forces(&self) -> &[DVector<f64>] {
+        &self.desired_k
+    }
+
+    /// All inputs of the last cycle: `τ_j`, then the commanded contact wrenches (pseudo-control).
+    pub fn inputs(&self) -> &DVector<f64> {
+        &self.u
+    }
+
+    /// One control cycle at `(q, v)`: returns the commanded joint torques `τ_j` (one per
+    /// actuated DoF, in [`Self::actuated`] order).
+    pub fn compute(
+        &mut self,
+        model: &Model,
+        data: &mut Data,
+        q: &[f64],
+        v: &[f64],
+        references: &[TaskReference],
+    ) -> Result<&DVector<f64>, ControlError> {
+        if references.len() != self.tasks.len() {
+            return Err(ControlError::References {
+                expected: self.tasks.len(),
+                got: references.len(),
+            });
+        }
+        update_dynamics(model, data, q, v);
+        for (index, (contact, state)) in self
+            .contacts
+            .iter()
+            .zip(&mut self.contact_states)
+            .enumerate()
+        {
+            contact.update_kinematics(model, data, q, v, state);
+            update_task_dynamics(model, data, state)
+                .map_err(|source| ControlError::Contact { index, source })?;
+        }
+        let mut row0 = 0;
+        for (index, ((task, gains), state)) in
+            self.tasks.iter().zip(&mut self.task_states).enumerate()
+        {
+            task.update_kinematics(model, data, q, v, state);
+            update_task_dynamics(model, data, state)
+                .map_err(|source| ControlError::Task { index, source })?;
+            desired_task_force(state, gains, &references[index], &mut self.desired_k[index]);
+            self.desired
+                .rows_mut(row0, task.dim())
+                .copy_from(&self.desired_k[index]);
+            row0 += task.dim();
+        }
+        self.assemble_allocation();
+        self.solve()?;
+        let na = self.actuated.len();
+        self.torques.copy_from(&self.u.rows(0, na));
+        Ok(&self.torques)
+    }
+
+    /// Fills `A` and `c` of `f_est = A u + c`, row by row of the stacked task forces.
+    fn assemble_allocation(&mut self) {
+        let mut row = 0;
+        for state in &self.task_states {
+            for r in 0..state.x.len() {
+                contact_coupling(state, r, &self.contact_states, &mut self.row_contact);
+                let (a_row, c_row) = (&mut self.a, &mut self.c[row]);
+                *c_row = fill_row(
+                    self.allocation,
+                    &self.actuated,
+                    state,
+                    r,
+                    &self.contact_states,
+                    &self.row_contact,
+                    a_row,
+                    row,
+                );
+                row += 1;
+            }
+        }
+    }
+
+    /// Least-squares solution of `A u = f_des − c` through the normal equations (exact when
+    /// `A` is square and invertible).
+    fn solve(&mut self) -> Result<(), ControlError> {
+        self.a.tr_mul_to(&self.a, &mut self.normal);
+        self.desired -= &self.c;
+        self.a.tr_mul_to(&self.desired, &mut self.rhs);
+        if !saffron_tasks::mptc::invert_spd_in_place(&mut self.normal) {
+            return Err(ControlError::SingularAllocation);
+        }
+        self.normal.mul_to(&self.rhs, &mut self.u);
+        Ok(())
+    }
+
+    /// Sum of the tasks' Lyapunov functions (eq. 14) at the last cycle's state.
+    pub fn lyapunov(&self, references: &[TaskReference]) -> f64 {
+        self.tasks
+            .iter()
+            .zip(&self.task_states)
+            .zip(references)
+            .map(|(((_, gains), state), reference)| lyapunov(state, gains, reference))
+            .sum()
+    }
+}
+
+/// `T_k J_cᵀ` for row `r` of task `k`, over all contacts.
+fn contact_coupling(state: &TaskState, r: usize, contacts: &[TaskState], out: &mut DVector<f64>) {
+    let mut col = 0;
+    for contact in contacts {
+        for s in 0..contact.x.len() {
+            out[col] = (0..state.pinv.ncols())
+                .map(|d| state.pinv[(r, d)] * contact.jacobian[(s, d)])
+                .sum();
+            col += 1;
+        }
+    }
+}
+
+/// Row `row` of `A` for row `r` of a task; returns that row's offset `c`.
+#[allow(clippy::too_many_arguments)]
+fn fill_row(
+    allocation: Allocation,
+    actuated: &[usize],
+    state: &TaskState,
+    r: usize,
+    contacts: &[TaskState],
+    coupling: &DVector<f64>,
+    a: &mut DMatrix<f64>,
+    row: usize,
+) -> f64 {
+    for (i, &dof) in actuated.iter().enumerate() {
+        a[(row, i)] = state.pinv[(r, dof)];
+    }
+    match allocation {
+        Allocation::ContactEstimate => {
+            // A = T_k Sᵀ − (T_k J_cᵀ) T_c Sᵀ,  c = (T_k J_cᵀ) (T_c h − Λ_c J̇_c v).
+            let mut offset = 0.0;
+            let mut col = 0;
+            for contact in contacts {
+                for s in 0..contact.x.len() {
+                    let weight = coupling[col];
+                    offset += weight * contact.nonlinear_force[s];
+                    for (i, &dof) in actuated.iter().enumerate() {
+                        a[(row, i)] -= weight * contact.pinv[(s, dof)];
+                    }
+                    col += 1;
+                }
+            }
+            offset
+        }
+        Allocation::PseudoControl => {
+            // A = T_k [Sᵀ  J_cᵀ],  c = 0.
+            for (k, weight) in coupling.iter().enumerate() {
+                a[(row, actuated.len() + k)] = *weight;
+            }
+            0.0
+        }
+    }
+}

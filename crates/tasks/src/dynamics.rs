@@ -1,0 +1,16 @@
+//! One pass of the multibody algorithms that every task reads.
+
+use saffron_multibody::{self as mb, cholesky, Data, Model};
+
+/// Computes, for the state `(q, v)`, everything tasks read from `data`: `M` and its sparse
+/// factors, `τ_g`, `h = C v + τ_g`, CoM, `J_com`, `J̇_com v`, joint Jacobian columns, frame
+/// placements and the bias twists/accelerations of every body (`data.v`, `data.a` with q̈ = 0).
+pub fn update_dynamics(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) {
+    mb::crba(model, data, q);
+    cholesky::decompose(model, data);
+    mb::gravity_torques(model, data, q);
+    mb::nonlinear_effects(model, data, q, v);
+    mb::com_jacobian(model, data, q);
+    mb::com_bias_acceleration(model, data, q, v);
+    mb::update_frame_placements(model, data);
+}

@@ -1,0 +1,267 @@
+//! Task coordinates: `x`, `J` and `J̇v` of the paper's tasks (Sec. IV), for any model.
+
+use nalgebra::{DMatrix, DVector, DVectorView, Dyn, Matrix, Matrix6xX, RawStorage, Vector3, U3};
+use saffron_multibody::{self as mb, Data, JointKind, Model};
+use thiserror::Error;
+
+/// What a task controls.
+#[derive(Clone, Debug, PartialEq)]
+pub enum TaskKind {
+    /// Absolute centre of mass, world frame (Sec. IV-A).
+    CenterOfMass,
+    /// Absolute position of a frame's origin, world frame (Sec. IV-B, the foot task).
+    FramePosition { frame: usize },
+    /// Relative CoM-to-frame position `x_R = p_com − p_frame` (Sec. IV-C, eq. 27).
+    RelativeComToFrame { frame: usize },
+    /// Positions of one-DoF joints (a posture task).
+    JointPosture { joints: Vec<usize> },
+}
+
+/// Why a task cannot be built on a model.
+#[derive(Debug, Error, PartialEq)]
+pub enum TaskError {
+    #[error("no frame named '{0}'")]
+    UnknownFrame(String),
+    #[error("no joint named '{0}'")]
+    UnknownJoint(String),
+    #[error("joint '{0}' has more than one degree of freedom; a posture task takes 1-DoF joints")]
+    MultiDofJoint(String),
+    #[error("task axes must be distinct entries of 0 (x), 1 (y), 2 (z); got {0:?}")]
+    BadAxes(Vec<usize>),
+    #[error("the task inertia is singular: the task is not controllable from this model")]
+    SingularTaskInertia,
+}
+
+/// A task: a kind and, for Cartesian tasks, the world axes it keeps (e.g. `[2]` for vertical).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Task {
+    pub kind: TaskKind,
+    pub axes: Vec<usize>,
+}
+
+impl Task {
+    fn cartesian(kind: TaskKind, axes: &[usize]) -> Result<Task, TaskError> {
+        let mut sorted = axes.to_vec();
+        sorted.sort_unstable();
+        sorted.dedup();
+        if axes.is_empty() || sorted.len() != axes.len() || sorted.iter().any(|&a| a > 2) {
+            return Err(TaskError::BadAxes(axes.to_vec()));
+        }
+        Ok(Task {
+            kind,
+            axes: axes.to_vec(),
+        })
+    }
+
+    fn frame(model: &Model, name: &str) -> Result<usize, TaskError> {
+        model
+            .frame_id(name)
+            .ok_or_else(|| TaskError::UnknownFrame(name.to_string()))
+    }
+
+    /// Absolute CoM task on the given world axes.
+    pub fn center_of_mass(axes: &[usize]) -> Result<Task, TaskError> {
+        Task::cartesian(TaskKind::CenterOfMass, axes)
+    }
+
+    /// Absolute position task of a frame's origin.
+    pub fn frame_position(model: &Model, frame: &str, axes: &[usize]) -> Result<Task, TaskError> {
+        Task::cartesian(
+            TaskKind::FramePosition {
+                frame: Task::frame(model, frame)?,
+            },
+            axes,
+        )
+    }
+
+    /// Relative CoM-to-frame task (eq. 27).
+    pub fn relative_com_to_frame(
+        model: &Model,
+        frame: &str,
+        axes: &[usize],
+    ) -> Result<Task, TaskError> {
+        Task::cartesian(
+            TaskKind::RelativeComToFrame {
+                frame: Task::frame(model, frame)?,
+            },
+            axes,
+        )
+    }
+
+    /// Joint posture task over named one-DoF joints.
+    pub fn joint_posture(model: &Model, names: &[&str]) -> Result<Task, TaskError> {
+        let joints = names
+            .iter()
+            .map(|name| {
+                let id = model
+                    .joint_id(name)
+                    .ok_or_else(|| TaskError::UnknownJoint(name.to_string()))?;
+                if model.joints[id].kind == JointKind::FreeFlyer {
+                    return Err(TaskError::MultiDofJoint(name.to_string()));
+                }
+                Ok(id)
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(Task {
+            kind: TaskKind::JointPosture { joints },
+            axes: Vec::new(),
+        })
+    }
+
+    /// Dimension of the task coordinate.
+    pub fn dim(&self) -> usize {
+        match &self.kind {
+            TaskKind::JointPosture { joints } => joints.len(),
+            _ => self.axes.len(),
+        }
+    }
+}
+
+/// Everything MPTC computes for one task at one state; allocated once, reused every cycle.
+#[derive(Clone, Debug)]
+pub struct TaskState {
+    /// Task coordinate `x`.
+    pub x: DVector<f64>,
+    /// Task velocity `ẋ = J v`.
+    pub xdot: DVector<f64>,
+    /// Task Jacobian `J` (dim × nv).
+    pub jacobian: DMatrix<f64>,
+    /// Bias acceleration `J̇ v`.
+    pub bias: DVector<f64>,
+    /// `M⁻¹ Jᵀ` (nv × dim).
+    pub minv_jt: DMatrix<f64>,
+    /// Task inertia `Λ = (J M⁻¹ Jᵀ)⁻¹` (the paper's `M_k`).
+    pub inertia: DMatrix<f64>,
+    /// Dynamically consistent pseudo-inverse of `Jᵀ`, `T = Λ J M⁻¹` (eq. 15).
+    pub pinv: DMatrix<f64>,
+    /// Gravity task force `T τ_g` (first term of eq. 16).
+    pub gravity_force: DVector<f64>,
+    /// Nonlinear task force `T h − Λ J̇ v`.
+    pub nonlinear_force: DVector<f64>,
+    pub(crate) frame_jacobian: Matrix6xX<f64>,
+    pub(crate) column: DVector<f64>,
+}
+
+impl TaskState {
+    pub fn new(model: &Model, task: &Task) -> TaskState {
+        let (n, nv) = (task.dim(), model.nv);
+        TaskState {
+            x: DVector::zeros(n),
+            xdot: DVector::zeros(n),
+            jacobian: DMatrix::zeros(n, nv),
+            bias: DVector::zeros(n),
+            minv_jt: DMatrix::zeros(nv, n),
+            inertia: DMatrix::zeros(n, n),
+            pinv: DMatrix::zeros(n, nv),
+            gravity_force: DVector::zeros(n),
+            nonlinear_force: DVector::zeros(n),
+            frame_jacobian: Matrix6xX::zeros(nv),
+            column: DVector::zeros(nv),
+        }
+    }
+}
+
+impl Task {
+    /// Task coordinate, Jacobian, velocity and bias from a `data` prepared by
+    /// [`crate::update_dynamics`] at `(q, v)`.
+    pub fn update_kinematics(
+        &self,
+        model: &Model,
+        data: &Data,
+        q: &[f64],
+        v: &[f64],
+        state: &mut TaskState,
+    ) {
+        state.x.fill(0.0);
+        state.bias.fill(0.0);
+        state.jacobian.fill(0.0);
+        match &self.kind {
+            TaskKind::CenterOfMass => add_com(self, data, state, 1.0),
+            TaskKind::FramePosition { frame } => add_frame(self, model, data, *frame, state, 1.0),
+            TaskKind::RelativeComToFrame { frame } => {
+                add_com(self, data, state, 1.0);
+                add_frame(self, model, data, *frame, state, -1.0);
+            }
+            TaskKind::JointPosture { joints } => {
+                for (r, &j) in joints.iter().enumerate() {
+                    let joint = &model.joints[j];
+                    state.x[r] = q[joint.idx_q];
+                    state.jacobian[(r, joint.idx_v)] = 1.0;
+                }
+            }
+        }
+        state
+            .jacobian
+            .mul_to(&DVectorView::from_slice(v, v.len()), &mut state.xdot);
+    }
+}
+
+/// Adds `sign ×` the kept `axes` of a 3D point, its 3×nv Jacobian and its bias acceleration
+/// to a task's coordinate `x`, bias `b` and Jacobian `j`.
+#[allow(clippy::too_many_arguments)]
+fn add_point<S: RawStorage<f64, U3, Dyn>>(
+    axes: &[usize],
+    sign: f64,
+    point: &Vector3<f64>,
+    point_bias: &Vector3<f64>,
+    point_jacobian: &Matrix<f64, U3, Dyn, S>,
+    x: &mut DVector<f64>,
+    b: &mut DVector<f64>,
+    j: &mut DMatrix<f64>,
+) {
+    for (r, &axis) in axes.iter().enumerate() {
+        x[r] += sign * point[axis];
+        b[r] += sign * point_bias[axis];
+        for c in 0..point_jacobian.ncols() {
+            j[(r, c)] += sign * point_jacobian[(axis, c)];
+        }
+    }
+}
+
+fn add_com(task: &Task, data: &Data, state: &mut TaskState, sign: f64) {
+    let TaskState {
+        x, bias, jacobian, ..
+    } = state;
+    add_point(
+        &task.axes,
+        sign,
+        &data.com,
+        &data.com_bias_acceleration,
+        &data.com_jacobian,
+        x,
+        bias,
+        jacobian,
+    );
+}
+
+fn add_frame(
+    task: &Task,
+    model: &Model,
+    data: &Data,
+    frame: usize,
+    state: &mut TaskState,
+    sign: f64,
+) {
+    let TaskState {
+        x,
+        bias,
+        jacobian,
+        frame_jacobian,
+        ..
+    } = state;
+    mb::frame_jacobian(model, data, frame, frame_jacobian);
+    let a = mb::frame_bias_acceleration(model, data, frame);
+    let linear_bias = Vector3::new(a[0], a[1], a[2]);
+    let point = data.o_m_f[frame].translation;
+    let linear_jacobian = frame_jacobian.fixed_rows::<3>(0);
+    add_point(
+        &task.axes,
+        sign,
+        &point,
+        &linear_bias,
+        &linear_jacobian,
+        x,
+        bias,
+        jacobian,
+    );
+}

@@ -6,6 +6,8 @@
 mod bench;
 mod input;
 mod inspect;
+mod plot;
+mod run;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -27,9 +29,34 @@ enum Command {
     Inspect(inspect::InspectArgs),
     /// Time the multibody algorithms over random states of a URDF robot.
     Bench(bench::BenchArgs),
+    /// Run a scenario file: simulate, write CSV and an SVG plot.
+    Run(run::RunArgs),
+}
+
+/// How a command failed: bad input (exit code 2) or a failure while running (exit code 1).
+pub enum CliError {
+    Input(String),
+    Failed(String),
+}
+
+impl From<String> for CliError {
+    fn from(message: String) -> Self {
+        CliError::Input(message)
+    }
+}
+
+/// Panics are bugs: one line naming them. The XML layer under urdf-rs can panic on malformed
+/// input; those panics come back as parse errors, so the hook stays silent for them.
+fn install_panic_hook() {
+    std::panic::set_hook(Box::new(|info| {
+        if !saffron_multibody::urdf::is_parsing_urdf() {
+            eprintln!("saffron: internal error (please report): {info}");
+        }
+    }));
 }
 
 fn main() -> ExitCode {
+    install_panic_hook();
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) if e.use_stderr() => {
@@ -45,17 +72,22 @@ fn main() -> ExitCode {
         }
     };
     let result = match cli.command {
-        Command::Inspect(args) => inspect::run(&args),
-        Command::Bench(args) => bench::run(&args),
+        Command::Inspect(args) => inspect::run(&args).map_err(CliError::from),
+        Command::Bench(args) => bench::run(&args).map_err(CliError::from),
+        Command::Run(args) => run::run(&args),
     };
     match result {
         Ok(output) => {
             println!("{output}");
             ExitCode::SUCCESS
         }
-        Err(message) => {
+        Err(CliError::Input(message)) => {
             eprintln!("saffron: {message}");
             ExitCode::from(2)
+        }
+        Err(CliError::Failed(message)) => {
+            eprintln!("saffron: {message}");
+            ExitCode::from(1)
         }
     }
 }

@@ -94,6 +94,9 @@ fn malformed_and_truncated_xml() {
     ));
     assert_urdf_rejected("truncated", &full[..full.len() / 2], &["not a valid URDF"]);
     assert_urdf_rejected("empty", "", &["not a valid URDF"]);
+    // Found by fuzzing: urdf-rs's XML layer panics on this; Saffron reports it.
+    let unbound = r#"<robot name="r" xmlns:xmlns="http://x"><link name="a"/></robot>"#;
+    assert_urdf_rejected("xmlns_prefix", unbound, &["not a valid URDF", "namespace"]);
 }
 
 #[test]

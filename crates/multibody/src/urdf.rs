@@ -51,8 +51,40 @@ pub fn load_urdf_with(path: impl AsRef<Path>, options: LoadOptions) -> Result<Mo
 
 /// Loads URDF text; `path` only names the source in error messages.
 pub fn load_urdf_str(text: &str, path: &Path, options: LoadOptions) -> Result<Model, ModelError> {
-    let robot = urdf_rs::read_from_string(text).map_err(|e| parse_error(text, path, e))?;
+    let robot = read_guarded(text, path)?;
     Builder::new(&robot, path, options.allow_unphysical_inertia)?.build(options.root)
+}
+
+thread_local! {
+    static PARSING: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+/// True while this thread is inside urdf-rs. The XML layer under urdf-rs panics on some
+/// malformed inputs (found by fuzzing: an element whose namespace prefix is unbound); a
+/// program's panic hook can stay silent for those, as they come back as [`ModelError::Parse`].
+pub fn is_parsing_urdf() -> bool {
+    PARSING.with(|p| p.get())
+}
+
+/// `urdf_rs::read_from_string`, with a panic inside it turned into a parse error.
+fn read_guarded(text: &str, path: &Path) -> Result<urdf_rs::Robot, ModelError> {
+    PARSING.with(|p| p.set(true));
+    let result = std::panic::catch_unwind(|| urdf_rs::read_from_string(text));
+    PARSING.with(|p| p.set(false));
+    match result {
+        Ok(parsed) => parsed.map_err(|e| parse_error(text, path, e)),
+        Err(payload) => {
+            let reason = payload
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| payload.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "the XML parser failed".into());
+            Err(ModelError::Parse {
+                path: path.to_path_buf(),
+                message: reason,
+            })
+        }
+    }
 }
 
 fn parse_error(text: &str, path: &Path, err: urdf_rs::UrdfError) -> ModelError {

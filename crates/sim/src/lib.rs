@@ -11,6 +11,8 @@
 //! converges at fourth order in the step size.
 
 pub mod saff;
+pub mod saff_run;
+pub mod scenario;
 
 pub use saff::{
     contact_force, ExactSaffSim, Ground, SaffParams, SaffState, SimError, StepRecord, DEFAULT_DT,

@@ -1,0 +1,108 @@
+//! `saffron run`: a scenario file through its simulator, to CSV and an SVG plot.
+//!
+//! Output files are written next to their target and renamed into place, so a failed run never
+//! leaves a half-written file. A simulation that stops early keeps what it computed up to then.
+
+use crate::plot::plot_saff;
+use crate::CliError;
+use clap::Args;
+use saffron_sim::saff_run::{run_saff, SaffRun};
+use saffron_sim::scenario::SaffScenario;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+#[derive(Args)]
+pub struct RunArgs {
+    /// The scenario file (TOML), e.g. scenarios/saff_fall.toml.
+    scenario: PathBuf,
+    /// Write one CSV row per step here.
+    #[arg(long)]
+    csv: Option<PathBuf>,
+    /// Write an SVG plot of the main signals here.
+    #[arg(long)]
+    plot: Option<PathBuf>,
+}
+
+/// Writes a file through a temporary sibling and a rename (creating missing directories).
+fn write_atomically(
+    path: &Path,
+    write: impl FnOnce(&Path) -> Result<(), String>,
+) -> Result<(), String> {
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    }
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().to_string())
+        .unwrap_or_default();
+    let tmp = path.with_file_name(format!(".{name}.tmp"));
+    let result = write(&tmp).and_then(|()| std::fs::rename(&tmp, path).map_err(|e| e.to_string()));
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result.map_err(|e| format!("{}: {e}", path.display()))
+}
+
+fn write_csv(run: &SaffRun, path: &Path) -> Result<(), String> {
+    write_atomically(path, |tmp| {
+        let file = std::fs::File::create(tmp).map_err(|e| e.to_string())?;
+        let mut out = std::io::BufWriter::new(file);
+        run.write_csv(&mut out).map_err(|e| e.to_string())?;
+        std::io::Write::flush(&mut out).map_err(|e| e.to_string())
+    })
+}
+
+/// A few lines a person reads first: the tracking error at the end, the events, the extremes.
+fn summary(scenario: &SaffScenario, run: &SaffRun) -> String {
+    let mut text = String::new();
+    let last = run.rows.last();
+    let _ = writeln!(
+        text,
+        "controller {}, {} steps of {} s",
+        scenario.controller.name(),
+        run.rows.len().saturating_sub(1),
+        scenario.dt
+    );
+    if let Some(t) = run.break_time {
+        let _ = writeln!(text, "ground breaks at {t} s");
+    }
+    for t in &run.landings {
+        let _ = writeln!(text, "landing at {t:.6} s");
+    }
+    let worst = run
+        .rows
+        .iter()
+        .map(|r| (r.z_r - r.z_r_ref).abs())
+        .fold(0.0, f64::max);
+    let _ = writeln!(text, "max |z_R − z_R,ref| = {worst:.6} m");
+    if let Some(r) = last {
+        let _ = write!(
+            text,
+            "final z_R − z_R,ref = {:+.3e} m at t = {} s",
+            r.z_r - r.z_r_ref,
+            r.t
+        );
+    }
+    text
+}
+
+pub fn run(args: &RunArgs) -> Result<String, CliError> {
+    let scenario =
+        SaffScenario::load(&args.scenario).map_err(|e| CliError::Input(e.to_string()))?;
+    let name = args.scenario.display().to_string();
+    let run = run_saff(&scenario).map_err(|e| CliError::Input(format!("{name}: {e}")))?;
+    if let Some(path) = &args.csv {
+        write_csv(&run, path).map_err(CliError::Failed)?;
+    }
+    if let Some(path) = &args.plot {
+        let title = format!("{} — {}", name, scenario.controller.name());
+        write_atomically(path, |tmp| plot_saff(&run, &title, tmp)).map_err(CliError::Failed)?;
+    }
+    match &run.error {
+        Some(e) => Err(CliError::Failed(format!(
+            "{name}: simulation stopped at t = {} s: {e}",
+            run.rows.last().map_or(0.0, |r| r.t)
+        ))),
+        None => Ok(summary(&scenario, &run)),
+    }
+}

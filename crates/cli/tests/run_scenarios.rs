@@ -1,0 +1,200 @@
+//! `saffron run`: the shipped scenarios write CSV and plot; bad scenarios exit with code 2,
+//! one line naming the key, and leave no output file behind.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn saffron(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_saffron"))
+        .args(args)
+        .output()
+        .expect("run saffron")
+}
+
+fn repo(relative: &str) -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .join(relative)
+        .display()
+        .to_string()
+}
+
+fn out_dir(name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join("run_scenarios")
+        .join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+const GOOD: &str = r#"
+model = "saff"
+simulator = "exact"
+duration = 0.5
+dt = 0.001
+[saff]
+m_trunk = 40.0
+m_foot = 10.0
+[controller]
+kind = "rcf"
+stiffness = 5000.0
+damping = 500.0
+[reference]
+z_r = 1.0
+[initial]
+z_r = 0.9
+"#;
+
+#[test]
+fn shipped_fall_scenario_writes_csv_and_plot() {
+    let dir = out_dir("fall");
+    let (csv, svg) = (dir.join("fall.csv"), dir.join("fall.svg"));
+    let out = saffron(&[
+        "run",
+        &repo("scenarios/saff_fall.toml"),
+        "--csv",
+        csv.to_str().unwrap(),
+        "--plot",
+        svg.to_str().unwrap(),
+    ]);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next(),
+        Some("t,z_trunk,z_foot,z_com,z_r,z_r_ref,vz_trunk,vz_foot,tau,w_foot,contact,lyapunov")
+    );
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), 3001, "one row per step from t = 0");
+    assert_eq!(rows[0][0], 0.0);
+    assert!((rows[3000][0] - 3.0).abs() < 1e-12);
+    assert!(
+        rows.iter().any(|r| r[10] == 0.0) && rows[3000][10] == 1.0,
+        "contact lost and regained"
+    );
+    let svg_text = std::fs::read_to_string(&svg).unwrap();
+    assert!(svg_text.starts_with("<svg") && svg_text.len() > 10_000);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("landing at 1.6"), "{stdout}");
+}
+
+fn assert_rejected(name: &str, scenario: &str, expected: &[&str]) {
+    let dir = out_dir(name);
+    let path = dir.join(format!("{name}.toml"));
+    std::fs::write(&path, scenario).unwrap();
+    let (csv, svg) = (dir.join("out.csv"), dir.join("out.svg"));
+    let out = saffron(&[
+        "run",
+        path.to_str().unwrap(),
+        "--csv",
+        csv.to_str().unwrap(),
+        "--plot",
+        svg.to_str().unwrap(),
+    ]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{name}: {stderr}");
+    assert!(out.stdout.is_empty(), "{name}: stdout");
+    assert_eq!(
+        stderr.trim_end().lines().count(),
+        1,
+        "{name}: one line: {stderr}"
+    );
+    assert!(
+        stderr.contains(path.to_str().unwrap()),
+        "{name}: names the file: {stderr}"
+    );
+    for piece in expected {
+        assert!(
+            stderr.contains(piece),
+            "{name}: should name '{piece}': {stderr}"
+        );
+    }
+    let left: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(left.len(), 1, "{name}: no output written, found {left:?}");
+}
+
+#[test]
+fn bad_scenarios_are_rejected_with_one_line_and_no_output() {
+    assert_rejected(
+        "unknown_key",
+        &GOOD.replace("damping = 500.0", "damping = 500.0\ndampign = 1.0"),
+        &["dampign"],
+    );
+    assert_rejected(
+        "unknown_table",
+        &format!("{GOOD}\n[extra]\nx = 1\n"),
+        &["extra"],
+    );
+    assert_rejected(
+        "wrong_type",
+        &GOOD.replace("duration = 0.5", "duration = \"long\""),
+        &["duration"],
+    );
+    assert_rejected(
+        "negative_mass",
+        &GOOD.replace("m_foot = 10.0", "m_foot = -10.0"),
+        &["m_foot", "-10"],
+    );
+    assert_rejected(
+        "zero_dt",
+        &GOOD.replace("dt = 0.001", "dt = 0.0"),
+        &["dt = 0"],
+    );
+    assert_rejected(
+        "negative_dt",
+        &GOOD.replace("dt = 0.001", "dt = -0.001"),
+        &["dt = -0.001"],
+    );
+    assert_rejected(
+        "zero_duration",
+        &GOOD.replace("duration = 0.5", "duration = 0.0"),
+        &["duration = 0"],
+    );
+    assert_rejected(
+        "unknown_controller",
+        &GOOD.replace("kind = \"rcf\"", "kind = \"pid\""),
+        &["kind", "pid"],
+    );
+    assert_rejected(
+        "missing_urdf",
+        &GOOD.replace("model = \"saff\"", "model = \"robots/nowhere.urdf\""),
+        &["model", "nowhere.urdf"],
+    );
+    assert_rejected(
+        "unknown_simulator",
+        &GOOD.replace("simulator = \"exact\"", "simulator = \"bullet\""),
+        &["simulator", "bullet"],
+    );
+    assert_rejected(
+        "two_references",
+        &GOOD.replace(
+            "z_r = 1.0",
+            "z_r = 1.0\nsine = { offset = 1.0, amplitude = 0.1, frequency = 0.5 }",
+        ),
+        &["[reference]"],
+    );
+    assert_rejected(
+        "missing_key",
+        &GOOD.replace("duration = 0.5\n", ""),
+        &["duration"],
+    );
+    assert_rejected("not_toml", "model = ", &["line 1"]);
+}
+
+#[test]
+fn missing_scenario_file() {
+    let out = saffron(&["run", "no/such/scenario.toml"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("no/such/scenario.toml"));
+}

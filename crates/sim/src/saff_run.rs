@@ -1,0 +1,245 @@
+//! Running a SAFF scenario: the chosen controller of the paper in the loop of the exact
+//! simulator, one row per step from t = 0.
+
+use crate::saff::{ExactSaffSim, Ground, SaffParams, SaffState, SimError};
+use crate::scenario::{ModelSource, Reference, SaffScenario};
+use saffron_control::saff::{SaffController, SaffControllerKind, SaffGains};
+use saffron_multibody::{load_urdf, load_urdf_str, Data, LoadOptions, Model, Root};
+use std::cell::RefCell;
+use std::io::Write;
+use std::path::Path;
+use thiserror::Error;
+
+/// The CSV header of a SAFF run.
+pub const CSV_HEADER: &str =
+    "t,z_trunk,z_foot,z_com,z_r,z_r_ref,vz_trunk,vz_foot,tau,w_foot,contact,lyapunov";
+
+#[derive(Debug, Error)]
+pub enum RunError {
+    #[error("model: {0}")]
+    Model(String),
+    #[error("controller: {0}")]
+    Controller(String),
+    #[error("simulation stopped: {0}")]
+    Simulation(#[from] SimError),
+}
+
+/// One row of the CSV: the state at time `t`, what the controller commands there, the contact
+/// force and the controller's own task Lyapunov function (eq. 14).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SaffRow {
+    pub t: f64,
+    pub z_trunk: f64,
+    pub z_foot: f64,
+    pub z_com: f64,
+    /// Relative coordinate `z_R = z_com − z_foot` (CoM height above the foot, eq. 27).
+    pub z_r: f64,
+    pub z_r_ref: f64,
+    pub vz_trunk: f64,
+    pub vz_foot: f64,
+    pub tau: f64,
+    pub w_foot: f64,
+    pub contact: bool,
+    pub lyapunov: f64,
+}
+
+/// The rows of a run and its contact events.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct SaffRun {
+    pub rows: Vec<SaffRow>,
+    pub break_time: Option<f64>,
+    pub landings: Vec<f64>,
+    pub lift_offs: Vec<f64>,
+    /// Set when the simulation stopped early; `rows` hold everything up to then.
+    pub error: Option<String>,
+}
+
+impl SaffRun {
+    pub fn write_csv(&self, out: &mut impl Write) -> std::io::Result<()> {
+        writeln!(out, "{CSV_HEADER}")?;
+        for r in &self.rows {
+            writeln!(
+                out,
+                "{},{},{},{},{},{},{},{},{},{},{},{}",
+                r.t,
+                r.z_trunk,
+                r.z_foot,
+                r.z_com,
+                r.z_r,
+                r.z_r_ref,
+                r.vz_trunk,
+                r.vz_foot,
+                r.tau,
+                r.w_foot,
+                u8::from(r.contact),
+                r.lyapunov
+            )?;
+        }
+        Ok(())
+    }
+}
+
+/// URDF of the SAFF model (as `models/saff.urdf`) with the given masses.
+pub fn saff_urdf(m_trunk: f64, m_foot: f64) -> String {
+    let link = |name: &str, mass: f64| {
+        format!(
+            r#"<link name="{name}"><inertial><mass value="{mass}"/><inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial></link>"#
+        )
+    };
+    let joint = |name: &str, parent: &str, child: &str, limits: &str| {
+        format!(
+            r#"<joint name="{name}" type="prismatic"><parent link="{parent}"/><child link="{child}"/><axis xyz="0 0 1"/><limit {limits} velocity="100"/></joint>"#
+        )
+    };
+    format!(
+        r#"<robot name="saff"><link name="world"/>{}{}{}{}</robot>"#,
+        link("trunk", m_trunk),
+        link("foot", m_foot),
+        joint(
+            "trunk_z",
+            "world",
+            "trunk",
+            r#"lower="-100" upper="100" effort="0""#
+        ),
+        joint(
+            "foot_z",
+            "trunk",
+            "foot",
+            r#"lower="-2.5" upper="0" effort="5000""#
+        ),
+    )
+}
+
+/// The SAFF model of a scenario and its two masses (read back from the model for a URDF).
+pub fn scenario_model(scenario: &SaffScenario) -> Result<(Model, SaffParams), RunError> {
+    let model = match &scenario.model {
+        ModelSource::BuiltinSaff => {
+            let text = saff_urdf(scenario.m_trunk, scenario.m_foot);
+            load_urdf_str(
+                &text,
+                Path::new("<built-in saff>"),
+                LoadOptions::new(Root::Fixed),
+            )
+        }
+        ModelSource::Urdf(path) => load_urdf(path, Root::Fixed),
+    }
+    .map_err(|e| RunError::Model(e.to_string()))?;
+    let vertical_prismatic = |j: &saffron_multibody::Joint| matches!(j.kind, saffron_multibody::JointKind::Prismatic { axis } if (axis.into_inner() - nalgebra::Vector3::z()).norm() < 1e-12);
+    if model.nv != 2
+        || !model.joints.iter().all(vertical_prismatic)
+        || model.frame_id("foot").is_none()
+    {
+        return Err(RunError::Model(format!(
+            "'{}' is not a SAFF model: it needs two vertical prismatic joints (trunk on the world, foot on the trunk) and a 'foot' link",
+            model.name
+        )));
+    }
+    let params = SaffParams {
+        m_trunk: model.inertias[0].mass,
+        m_foot: model.inertias[1].mass,
+        ..SaffParams::default()
+    };
+    Ok((model, params))
+}
+
+/// Gains of a scenario; damping defaults to critical damping of the controller's nominal
+/// error dynamics (two equal eigenvalues): `d = 2 √(k m_task)`, with `m_R = m2 m / m1` for RCF
+/// (eq. 62) and `m` for the absolute CoM task (eq. 40), `m2` for the foot task.
+pub fn scenario_gains(scenario: &SaffScenario, params: &SaffParams) -> SaffGains {
+    let (m1, m2) = (params.m_trunk, params.m_foot);
+    let m = m1 + m2;
+    let task_mass = match scenario.controller {
+        SaffControllerKind::Rcf => m2 * m / m1,
+        _ => m,
+    };
+    let damping = scenario
+        .damping
+        .unwrap_or(2.0 * (scenario.stiffness * task_mass).sqrt());
+    let foot_stiffness = scenario.foot_stiffness.unwrap_or(scenario.stiffness);
+    SaffGains {
+        stiffness: scenario.stiffness,
+        damping,
+        foot_stiffness,
+        foot_damping: scenario.foot_damping.unwrap_or(damping),
+    }
+}
+
+/// Runs a scenario to its end (or to the first simulation error, kept in [`SaffRun::error`]).
+pub fn run_saff(scenario: &SaffScenario) -> Result<SaffRun, RunError> {
+    let (model, params) = scenario_model(scenario)?;
+    let gains = scenario_gains(scenario, &params);
+    let mut controller = SaffController::new(&model, scenario.controller, gains)
+        .map_err(|e| RunError::Controller(e.to_string()))?;
+    let mut data = Data::new(&model);
+    let ground = match scenario.ground {
+        Some((at, drop)) => Ground::breaking(at, drop),
+        None => Ground::firm(),
+    };
+    let (m1, m2) = (params.m_trunk, params.m_foot);
+    // At rest, foot on the ground, CoM z_r above it: z_trunk = (m z_com − m2 z_foot) / m1.
+    let initial = SaffState::standing((m1 + m2) * scenario.initial_z_r / m1);
+    let mut sim = ExactSaffSim::new(params, ground, scenario.dt, initial)?;
+    let reference = scenario.reference;
+    let mut run = SaffRun {
+        break_time: scenario.ground.map(|(at, _)| at),
+        ..SaffRun::default()
+    };
+    let records = {
+        let failure: RefCell<Option<String>> = RefCell::new(None);
+        let mut policy = |t: f64, s: &SaffState| -> f64 {
+            controller.set_reference(reference.at(t), 0.0);
+            match controller.torque(&model, &mut data, &s.q(), &s.v()) {
+                Ok(tau) => tau,
+                Err(e) => {
+                    failure.borrow_mut().get_or_insert(e.to_string());
+                    f64::NAN
+                }
+            }
+        };
+        let steps = (scenario.duration / scenario.dt).round() as usize;
+        let mut records = vec![sim.record(&mut policy)?];
+        for _ in 0..steps {
+            match sim.step(&mut policy) {
+                Ok(record) => {
+                    run.landings.extend(record.landed_at);
+                    run.lift_offs.extend(record.lifted_off_at);
+                    records.push(record);
+                }
+                Err(e) => {
+                    run.error = Some(failure.borrow_mut().take().unwrap_or_else(|| e.to_string()));
+                    break;
+                }
+            }
+        }
+        records
+    };
+    for record in records {
+        let s = record.state;
+        // The controller at the recorded state gives the row's Lyapunov function.
+        controller.set_reference(reference.at(s.t), 0.0);
+        controller
+            .torque(&model, &mut data, &s.q(), &s.v())
+            .map_err(|e| RunError::Controller(e.to_string()))?;
+        let z_com = s.z_com(&params);
+        run.rows.push(SaffRow {
+            t: s.t,
+            z_trunk: s.z_trunk,
+            z_foot: s.z_foot,
+            z_com,
+            z_r: z_com - s.z_foot,
+            z_r_ref: reference.at(s.t).z,
+            vz_trunk: s.vz_trunk,
+            vz_foot: s.vz_foot,
+            tau: record.tau,
+            w_foot: record.w_foot,
+            contact: s.contact,
+            lyapunov: controller.lyapunov(),
+        });
+    }
+    Ok(run)
+}
+
+/// The reference's value at t, for plots.
+pub fn reference_at(reference: &Reference, t: f64) -> f64 {
+    reference.at(t).z
+}

@@ -80,6 +80,13 @@ fn scalar_reference(z: f64, zdot: f64, zddot: f64) -> TaskReference {
     }
 }
 
+/// Writes a scalar reference in place (no allocation per cycle).
+fn set_scalar(reference: &mut TaskReference, z: f64, zdot: f64, zddot: f64) {
+    reference.x[0] = z;
+    reference.xdot[0] = zdot;
+    reference.xddot[0] = zddot;
+}
+
 impl SaffController {
     pub fn new(
         model: &Model,
@@ -125,13 +132,13 @@ impl SaffController {
     pub fn set_reference(&mut self, relative: RelativeReference, ground: f64) {
         let RelativeReference { z, zdot, zddot } = relative;
         match self.kind {
-            SaffControllerKind::Rcf => self.references[0] = scalar_reference(z, zdot, zddot),
+            SaffControllerKind::Rcf => set_scalar(&mut self.references[0], z, zdot, zddot),
             SaffControllerKind::AbsoluteCom => {
-                self.references[0] = scalar_reference(ground + z, zdot, zddot)
+                set_scalar(&mut self.references[0], ground + z, zdot, zddot)
             }
             SaffControllerKind::AbsoluteComFoot => {
-                self.references[0] = scalar_reference(ground + z, zdot, zddot);
-                self.references[1] = scalar_reference(ground, 0.0, 0.0);
+                set_scalar(&mut self.references[0], ground + z, zdot, zddot);
+                set_scalar(&mut self.references[1], ground, 0.0, 0.0);
             }
         }
     }

@@ -10,6 +10,7 @@
 //! stage (continuous-time control) and contact events are located in time, so the trajectory
 //! converges at fourth order in the step size.
 
+pub mod rapier;
 pub mod saff;
 pub mod saff_run;
 pub mod scenario;

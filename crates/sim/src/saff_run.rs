@@ -1,8 +1,10 @@
 //! Running a SAFF scenario: the chosen controller of the paper in the loop of the exact
 //! simulator, one row per step from t = 0.
 
+use crate::rapier::{ContactShape, GroundSpec, RapierError, RapierOptions, RapierSim};
 use crate::saff::{ExactSaffSim, Ground, SaffParams, SaffState, SimError};
-use crate::scenario::{ModelSource, Reference, SaffScenario};
+use crate::scenario::{ModelSource, Reference, SaffScenario, Simulator};
+use nalgebra::Vector3;
 use saffron_control::saff::{SaffController, SaffControllerKind, SaffGains};
 use saffron_multibody::{load_urdf, load_urdf_str, Data, LoadOptions, Model, Root};
 use std::cell::RefCell;
@@ -22,6 +24,8 @@ pub enum RunError {
     Controller(String),
     #[error("simulation stopped: {0}")]
     Simulation(#[from] SimError),
+    #[error("rapier: {0}")]
+    Rapier(#[from] RapierError),
 }
 
 /// One row of the CSV: the state at time `t`, what the controller commands there, the contact
@@ -168,76 +172,190 @@ pub fn scenario_gains(scenario: &SaffScenario, params: &SaffParams) -> SaffGains
 pub fn run_saff(scenario: &SaffScenario) -> Result<SaffRun, RunError> {
     let (model, params) = scenario_model(scenario)?;
     let gains = scenario_gains(scenario, &params);
-    let mut controller = SaffController::new(&model, scenario.controller, gains)
+    let controller = SaffController::new(&model, scenario.controller, gains)
         .map_err(|e| RunError::Controller(e.to_string()))?;
-    let mut data = Data::new(&model);
-    let ground = match scenario.ground {
-        Some((at, drop)) => Ground::breaking(at, drop),
-        None => Ground::firm(),
+    let mut run = Controlled {
+        model,
+        params,
+        controller,
+        data: None,
+        reference: scenario.reference,
     };
-    let (m1, m2) = (params.m_trunk, params.m_foot);
-    // At rest, foot on the ground, CoM z_r above it: z_trunk = (m z_com − m2 z_foot) / m1.
-    let initial = SaffState::standing((m1 + m2) * scenario.initial_z_r / m1);
-    let mut sim = ExactSaffSim::new(params, ground, scenario.dt, initial)?;
-    let reference = scenario.reference;
-    let mut run = SaffRun {
-        break_time: scenario.ground.map(|(at, _)| at),
-        ..SaffRun::default()
-    };
-    let records = {
-        let failure: RefCell<Option<String>> = RefCell::new(None);
-        let mut policy = |t: f64, s: &SaffState| -> f64 {
-            controller.set_reference(reference.at(t), 0.0);
-            match controller.torque(&model, &mut data, &s.q(), &s.v()) {
-                Ok(tau) => tau,
-                Err(e) => {
-                    failure.borrow_mut().get_or_insert(e.to_string());
-                    f64::NAN
-                }
-            }
-        };
-        let steps = (scenario.duration / scenario.dt).round() as usize;
-        let mut records = vec![sim.record(&mut policy)?];
-        for _ in 0..steps {
-            match sim.step(&mut policy) {
-                Ok(record) => {
-                    run.landings.extend(record.landed_at);
-                    run.lift_offs.extend(record.lifted_off_at);
-                    records.push(record);
-                }
-                Err(e) => {
-                    run.error = Some(failure.borrow_mut().take().unwrap_or_else(|| e.to_string()));
-                    break;
-                }
-            }
-        }
-        records
-    };
-    for record in records {
-        let s = record.state;
-        // The controller at the recorded state gives the row's Lyapunov function.
-        controller.set_reference(reference.at(s.t), 0.0);
-        controller
-            .torque(&model, &mut data, &s.q(), &s.v())
-            .map_err(|e| RunError::Controller(e.to_string()))?;
-        let z_com = s.z_com(&params);
-        run.rows.push(SaffRow {
-            t: s.t,
+    match scenario.simulator {
+        Simulator::Exact => run.exact(scenario),
+        Simulator::Rapier => run.rapier(scenario),
+    }
+}
+
+/// The model and the controller of a run, shared by both simulators.
+struct Controlled {
+    model: Model,
+    params: SaffParams,
+    controller: SaffController,
+    data: Option<Data>,
+    reference: Reference,
+}
+
+impl Controlled {
+    /// The joint force at time `t` and state `(q, v)`.
+    fn torque(&mut self, t: f64, q: &[f64], v: &[f64]) -> Result<f64, RunError> {
+        let data = self.data.get_or_insert_with(|| Data::new(&self.model));
+        self.controller.set_reference(self.reference.at(t), 0.0);
+        self.controller
+            .torque(&self.model, data, q, v)
+            .map_err(|e| RunError::Controller(e.to_string()))
+    }
+
+    /// A CSV row at a state; the controller is evaluated there for its Lyapunov function.
+    #[allow(clippy::too_many_arguments)]
+    fn row(&mut self, t: f64, s: &SaffState, tau: f64, w_foot: f64) -> Result<SaffRow, RunError> {
+        self.torque(t, &s.q(), &s.v())?;
+        let z_com = s.z_com(&self.params);
+        Ok(SaffRow {
+            t,
             z_trunk: s.z_trunk,
             z_foot: s.z_foot,
             z_com,
             z_r: z_com - s.z_foot,
-            z_r_ref: reference.at(s.t).z,
+            z_r_ref: self.reference.at(t).z,
             vz_trunk: s.vz_trunk,
             vz_foot: s.vz_foot,
-            tau: record.tau,
-            w_foot: record.w_foot,
+            tau,
+            w_foot,
             contact: s.contact,
-            lyapunov: controller.lyapunov(),
-        });
+            lyapunov: self.controller.lyapunov(),
+        })
     }
-    Ok(run)
+
+    /// The initial state: at rest, foot on the ground, CoM `z_r` above it
+    /// (`z_trunk = (m z_com − m2 z_foot) / m1`).
+    fn initial(&self, scenario: &SaffScenario) -> SaffState {
+        let (m1, m2) = (self.params.m_trunk, self.params.m_foot);
+        SaffState::standing((m1 + m2) * scenario.initial_z_r / m1)
+    }
+
+    fn exact(&mut self, scenario: &SaffScenario) -> Result<SaffRun, RunError> {
+        let ground = match scenario.ground {
+            Some((at, drop)) => Ground::breaking(at, drop),
+            None => Ground::firm(),
+        };
+        let mut sim = ExactSaffSim::new(self.params, ground, scenario.dt, self.initial(scenario))?;
+        let mut run = SaffRun {
+            break_time: scenario.ground.map(|(at, _)| at),
+            ..SaffRun::default()
+        };
+        let records = {
+            let failure: RefCell<Option<String>> = RefCell::new(None);
+            let mut policy = |t: f64, s: &SaffState| -> f64 {
+                self.torque(t, &s.q(), &s.v()).unwrap_or_else(|e| {
+                    failure.borrow_mut().get_or_insert(e.to_string());
+                    f64::NAN
+                })
+            };
+            let steps = (scenario.duration / scenario.dt).round() as usize;
+            let mut records = vec![sim.record(&mut policy)?];
+            for _ in 0..steps {
+                match sim.step(&mut policy) {
+                    Ok(record) => {
+                        run.landings.extend(record.landed_at);
+                        run.lift_offs.extend(record.lifted_off_at);
+                        records.push(record);
+                    }
+                    Err(e) => {
+                        run.error =
+                            Some(failure.borrow_mut().take().unwrap_or_else(|| e.to_string()));
+                        break;
+                    }
+                }
+            }
+            records
+        };
+        for record in records {
+            let row = self.row(record.state.t, &record.state, record.tau, record.w_foot)?;
+            run.rows.push(row);
+        }
+        Ok(run)
+    }
+
+    /// The same scenario in rapier: trunk and foot as bodies on vertical prismatic joints, the
+    /// foot a small box on the ground, the torque held over each step (a sampled controller).
+    fn rapier(&mut self, scenario: &SaffScenario) -> Result<SaffRun, RunError> {
+        let foot = self.model.frames[self.model.frame_id("foot").expect("checked SAFF model")]
+            .body
+            .expect("foot moves");
+        let half = Vector3::new(FOOT_BOX_HALF_SIZE, FOOT_BOX_HALF_SIZE, FOOT_BOX_HALF_SIZE);
+        let options = RapierOptions {
+            dt: scenario.dt,
+            friction: scenario.friction,
+            ground: Some(match scenario.ground {
+                Some((at, drop)) => GroundSpec {
+                    breaks_at: Some(at),
+                    drop,
+                },
+                None => GroundSpec::default(),
+            }),
+            // The box's bottom face is the foot point.
+            contact_shapes: vec![ContactShape::aligned_box(
+                foot,
+                Vector3::new(0.0, 0.0, half.z),
+                half,
+            )],
+            ..RapierOptions::default()
+        };
+        let mut sim = RapierSim::new(&self.model, &options)?;
+        let initial = self.initial(scenario);
+        sim.set_state(&initial.q(), &initial.v())?;
+        let mut run = SaffRun {
+            break_time: scenario.ground.map(|(at, _)| at),
+            ..SaffRun::default()
+        };
+        let steps = (scenario.duration / scenario.dt).round() as usize;
+        let mut contact = true;
+        for step in 0..=steps {
+            let t = sim.time();
+            let (q, v) = sim.state();
+            let (q, v) = ([q[0], q[1]], [v[0], v[1]]);
+            let tau = self.torque(t, &q, &v)?;
+            let w_foot = if step == 0 {
+                self.params.m_foot * self.params.gravity - tau
+            } else {
+                sim.contacts()[0].normal_force.z
+            };
+            let state = SaffState {
+                t,
+                z_trunk: q[0],
+                z_foot: q[0] + q[1],
+                vz_trunk: v[0],
+                vz_foot: v[0] + v[1],
+                contact,
+            };
+            let row = self.row(t, &state, tau, w_foot)?;
+            run.rows.push(row);
+            if step == steps {
+                break;
+            }
+            if let Err(e) = sim
+                .apply_joint_torques(&[0.0, tau])
+                .and_then(|()| sim.step())
+            {
+                run.error = Some(e.to_string());
+                break;
+            }
+            let now = sim.contacts()[0].in_contact;
+            if now && !contact && run.break_time.is_some_and(|b| sim.time() > b) {
+                run.landings.push(sim.time());
+            }
+            if !now && contact {
+                run.lift_offs.push(sim.time());
+            }
+            contact = now;
+        }
+        Ok(run)
+    }
 }
+
+/// Half size of SAFF's foot box in rapier (m).
+pub const FOOT_BOX_HALF_SIZE: f64 = 0.05;
 
 /// The reference's value at t, for plots.
 pub fn reference_at(reference: &Reference, t: f64) -> f64 {

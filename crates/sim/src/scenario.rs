@@ -3,7 +3,7 @@
 //!
 //! ```toml
 //! model = "saff"            # built-in SAFF, or a URDF path (relative to the scenario file)
-//! simulator = "exact"
+//! simulator = "exact"      # or "rapier"
 //! duration = 3.0
 //! dt = 0.001
 //! [saff]
@@ -20,8 +20,9 @@
 //! [initial]
 //! z_r = 0.9                 # at rest, foot on the ground
 //! [ground]
-//! breaks_at = 1.0           # omit the table for firm ground
+//! breaks_at = 1.0           # omit breaks_at and drop for firm ground
 //! drop = 1.8
+//! friction = 0.8            # rapier only (default 0.8)
 //! ```
 
 use saffron_control::saff::{RelativeReference, SaffControllerKind};
@@ -94,8 +95,9 @@ struct InitialTable {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct GroundTable {
-    breaks_at: f64,
-    drop: f64,
+    breaks_at: Option<f64>,
+    drop: Option<f64>,
+    friction: Option<f64>,
 }
 
 /// `z(t) = offset + amplitude · sin(2π frequency t)`.
@@ -152,6 +154,8 @@ pub enum ModelSource {
 pub enum Simulator {
     /// The exact SAFF simulator ([`crate::ExactSaffSim`]).
     Exact,
+    /// Rapier's reduced-coordinate multibody with contacts ([`crate::rapier::RapierSim`]).
+    Rapier,
 }
 
 /// A validated SAFF scenario.
@@ -173,6 +177,8 @@ pub struct SaffScenario {
     pub initial_z_r: f64,
     /// `(breaks_at, drop)`, or firm ground.
     pub ground: Option<(f64, f64)>,
+    /// Coulomb friction of the ground (rapier only).
+    pub friction: f64,
 }
 
 fn positive(path: &Path, key: &str, value: f64) -> Result<f64, ScenarioError> {
@@ -252,9 +258,10 @@ impl SaffScenario {
         };
         let simulator = match file.simulator.as_str() {
             "exact" => Simulator::Exact,
+            "rapier" => Simulator::Rapier,
             other => {
                 return Err(err(format!(
-                    "simulator = \"{other}\" is not one of \"exact\""
+                    "simulator = \"{other}\" is not one of \"exact\", \"rapier\""
                 )))
             }
         };
@@ -287,15 +294,25 @@ impl SaffScenario {
                 "dt = {dt} is longer than duration = {duration}"
             )));
         }
-        let ground = match file.ground {
+        let (ground, friction) = match file.ground {
             Some(g) => {
-                let drop = finite(path, "[ground] drop", g.drop)?;
-                if drop < 0.0 {
-                    return Err(err(format!("[ground] drop = {drop} must not be negative")));
-                }
-                Some((finite(path, "[ground] breaks_at", g.breaks_at)?, drop))
+                let friction = positive(path, "[ground] friction", g.friction.unwrap_or(0.8))?;
+                let ground = match (g.breaks_at, g.drop) {
+                    (Some(at), Some(drop)) => {
+                        let drop = finite(path, "[ground] drop", drop)?;
+                        if drop < 0.0 {
+                            return Err(err(format!(
+                                "[ground] drop = {drop} must not be negative"
+                            )));
+                        }
+                        Some((finite(path, "[ground] breaks_at", at)?, drop))
+                    }
+                    (None, None) => None,
+                    _ => return Err(err("[ground] breaks_at and drop go together".into())),
+                };
+                (ground, friction)
             }
-            None => None,
+            None => (None, 0.8),
         };
         Ok(SaffScenario {
             model,
@@ -318,6 +335,7 @@ impl SaffScenario {
             reference,
             initial_z_r: positive(path, "[initial] z_r", file.initial.map_or(1.0, |i| i.z_r))?,
             ground,
+            friction,
         })
     }
 }

@@ -1,0 +1,198 @@
+//! Contact geometry for the rapier backend.
+//!
+//! A [`Model`] carries no geometry, so the shapes that touch the ground are an input of the
+//! simulator: [`ContactShape`]s, each a primitive placed in a body's frame. They can be written by
+//! hand (e.g. a sole box under each ankle) or read from a URDF's `<collision>` elements with
+//! [`collision_shapes_from_urdf`].
+
+use super::RapierError;
+use nalgebra::{Matrix3, Vector3};
+use saffron_multibody::spatial::Se3;
+use saffron_multibody::Model;
+use std::path::Path;
+
+/// A primitive shape in its own frame. Cylinders and capsules have their axis along the frame's
+/// z axis (the URDF convention; rapier's own are along y, the conversion is done inside).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Shape {
+    /// A box of the given half extents along x, y, z.
+    Box {
+        half_extents: Vector3<f64>,
+    },
+    Sphere {
+        radius: f64,
+    },
+    /// A cylinder of total length `2 · half_height` along z.
+    Cylinder {
+        radius: f64,
+        half_height: f64,
+    },
+    /// A capsule whose cylindrical part is `2 · half_height` long, along z.
+    Capsule {
+        radius: f64,
+        half_height: f64,
+    },
+}
+
+impl Shape {
+    /// Why the shape's dimensions are unusable, if they are.
+    pub(crate) fn check(&self) -> Result<(), String> {
+        let positive = |name: &str, x: f64| {
+            if x.is_finite() && x > 0.0 {
+                Ok(())
+            } else {
+                Err(format!("{name} must be finite and positive, got {x}"))
+            }
+        };
+        match *self {
+            Shape::Box { half_extents } => {
+                positive("half_extents.x", half_extents.x)?;
+                positive("half_extents.y", half_extents.y)?;
+                positive("half_extents.z", half_extents.z)
+            }
+            Shape::Sphere { radius } => positive("radius", radius),
+            Shape::Cylinder {
+                radius,
+                half_height,
+            } => {
+                positive("radius", radius)?;
+                positive("half_height", half_height)
+            }
+            Shape::Capsule {
+                radius,
+                half_height,
+            } => {
+                positive("radius", radius)?;
+                // A capsule with a zero-length cylinder is a sphere: allowed.
+                if half_height.is_finite() && half_height >= 0.0 {
+                    Ok(())
+                } else {
+                    Err(format!(
+                        "half_height must be finite and non-negative, got {half_height}"
+                    ))
+                }
+            }
+        }
+    }
+}
+
+/// A contact primitive rigidly attached to a body of the [`Model`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct ContactShape {
+    /// The [`Model`] body carrying the shape (joint `i` moves body `i`), `None` for a shape welded
+    /// to the world (the same convention as [`saffron_multibody::Frame::body`]).
+    pub body: Option<usize>,
+    /// Placement of the shape's frame in the body's frame (in the world for `body: None`).
+    pub placement: Se3,
+    pub shape: Shape,
+}
+
+impl ContactShape {
+    /// A box of half extents `half_extents` centred at `center` of the body's frame, axes aligned
+    /// with it.
+    pub fn aligned_box(body: usize, center: Vector3<f64>, half_extents: Vector3<f64>) -> Self {
+        ContactShape {
+            body: Some(body),
+            placement: Se3::new(Matrix3::identity(), center),
+            shape: Shape::Box { half_extents },
+        }
+    }
+}
+
+/// Reads the `<collision>` elements of a URDF and places them on the bodies of `model` (which
+/// must have been loaded from the same URDF): each link is looked up as a frame of the model, and
+/// the shape's placement is the frame's placement in its body composed with the collision origin.
+///
+/// Boxes, spheres, cylinders and capsules are kept. Meshes, links missing from the model and
+/// shapes with unusable dimensions are skipped with one warning each; nothing about the geometry
+/// is fatal. Shapes of links welded to the world come back with `body: None`.
+///
+/// # Errors
+/// The file cannot be read or is not URDF.
+pub fn collision_shapes_from_urdf(
+    path: impl AsRef<Path>,
+    model: &Model,
+) -> Result<(Vec<ContactShape>, Vec<String>), RapierError> {
+    let path = path.as_ref();
+    let text = std::fs::read_to_string(path).map_err(|e| RapierError::Urdf {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    })?;
+    collision_shapes_from_urdf_str(&text, model).map_err(|message| RapierError::Urdf {
+        path: path.display().to_string(),
+        message,
+    })
+}
+
+/// [`collision_shapes_from_urdf`] on URDF text; the error is urdf-rs's parse message.
+pub fn collision_shapes_from_urdf_str(
+    text: &str,
+    model: &Model,
+) -> Result<(Vec<ContactShape>, Vec<String>), String> {
+    let robot = urdf_rs::read_from_string(text)
+        .map_err(|e| e.to_string().lines().next().unwrap_or("").to_string())?;
+    let mut shapes = Vec::new();
+    let mut warnings = Vec::new();
+    for link in &robot.links {
+        if link.collision.is_empty() {
+            continue;
+        }
+        let Some(frame) = model.frame_id(&link.name).map(|f| &model.frames[f]) else {
+            warnings.push(format!(
+                "link '{}': not a frame of model '{}', its {} collision shape(s) skipped",
+                link.name,
+                model.name,
+                link.collision.len()
+            ));
+            continue;
+        };
+        for (k, collision) in link.collision.iter().enumerate() {
+            let label = match &collision.name {
+                Some(name) => format!("link '{}' collision '{name}'", link.name),
+                None => format!("link '{}' collision #{k}", link.name),
+            };
+            let origin = &collision.origin;
+            if !origin
+                .xyz
+                .0
+                .iter()
+                .chain(origin.rpy.0.iter())
+                .all(|x| x.is_finite())
+            {
+                warnings.push(format!("{label}: non-finite origin, skipped"));
+                continue;
+            }
+            let shape = match &collision.geometry {
+                urdf_rs::Geometry::Box { size } => Shape::Box {
+                    half_extents: Vector3::from(size.0) * 0.5,
+                },
+                urdf_rs::Geometry::Sphere { radius } => Shape::Sphere { radius: *radius },
+                urdf_rs::Geometry::Cylinder { radius, length } => Shape::Cylinder {
+                    radius: *radius,
+                    half_height: 0.5 * length,
+                },
+                urdf_rs::Geometry::Capsule { radius, length } => Shape::Capsule {
+                    radius: *radius,
+                    half_height: 0.5 * length,
+                },
+                urdf_rs::Geometry::Mesh { filename, .. } => {
+                    warnings.push(format!("{label}: mesh '{filename}' skipped"));
+                    continue;
+                }
+            };
+            if let Err(why) = shape.check() {
+                warnings.push(format!("{label}: {why}, skipped"));
+                continue;
+            }
+            let placement = frame
+                .placement
+                .compose(&Se3::from_xyz_rpy(origin.xyz.0, origin.rpy.0));
+            shapes.push(ContactShape {
+                body: frame.body,
+                placement,
+                shape,
+            });
+        }
+    }
+    Ok((shapes, warnings))
+}

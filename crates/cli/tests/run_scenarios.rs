@@ -198,3 +198,43 @@ fn missing_scenario_file() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("no/such/scenario.toml"));
 }
+
+/// A simulation that blows up stops with one line naming the step and the quantity, exit
+/// code 1, and keeps the CSV up to there.
+#[test]
+fn diverging_simulation_keeps_the_csv_up_to_the_failure() {
+    for simulator in ["exact", "rapier"] {
+        let dir = out_dir(&format!("diverging_{simulator}"));
+        let path = dir.join("diverging.toml");
+        // Gains far beyond what a 1 ms step can integrate: RK4 / semi-implicit Euler blow up.
+        let text = GOOD
+            .replace(
+                "simulator = \"exact\"",
+                &format!("simulator = \"{simulator}\""),
+            )
+            .replace("stiffness = 5000.0", "stiffness = 1.0e12")
+            .replace("damping = 500.0", "damping = 1.0e9");
+        std::fs::write(&path, text).unwrap();
+        let csv = dir.join("out.csv");
+        let out = saffron(&[
+            "run",
+            path.to_str().unwrap(),
+            "--csv",
+            csv.to_str().unwrap(),
+        ]);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{simulator}: {stderr}");
+        assert_eq!(
+            stderr.trim_end().lines().count(),
+            1,
+            "{simulator}: {stderr}"
+        );
+        assert!(
+            stderr.contains("step"),
+            "{simulator}: names the step: {stderr}"
+        );
+        let rows = std::fs::read_to_string(&csv).unwrap().lines().count() - 1;
+        assert!(rows >= 1 && rows < 501, "{simulator}: {rows} rows kept");
+        eprintln!("{simulator}: {stderr}");
+    }
+}

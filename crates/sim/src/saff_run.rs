@@ -262,8 +262,12 @@ impl Controlled {
                         records.push(record);
                     }
                     Err(e) => {
-                        run.error =
-                            Some(failure.borrow_mut().take().unwrap_or_else(|| e.to_string()));
+                        // The simulator names the step and the quantity; a controller failure
+                        // on the way (e.g. at a non-finite state) says why.
+                        run.error = Some(match failure.borrow_mut().take() {
+                            Some(cause) => format!("{e} ({cause})"),
+                            None => e.to_string(),
+                        });
                         break;
                     }
                 }

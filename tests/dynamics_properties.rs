@@ -120,3 +120,29 @@ fn saff_mass_matrix_is_paper_equation_9() {
         assert!((com.z - (q[0] + m2 / m * q[1])).abs() < 1e-15, "eq. (3)");
     }
 }
+
+#[test]
+fn prismatic_root_option_equals_a_urdf_prismatic_joint() {
+    // SAFF without its world link, loaded with `Root::Prismatic(z)`, is the same model as
+    // models/saff.urdf, whose trunk rides a URDF prismatic joint on the world.
+    let text = std::fs::read_to_string(common::repo_path("models/saff.urdf")).unwrap();
+    let start = text.find("<joint name=\"trunk_z\"").unwrap();
+    let end = start + text[start..].find("</joint>").unwrap() + "</joint>".len();
+    let floating = text[..start].replace("<link name=\"world\"/>", "") + &text[end..];
+    let options = saffron::multibody::LoadOptions::new(saffron::multibody::Root::Prismatic(
+        nalgebra::Vector3::z(),
+    ));
+    let rooted =
+        saffron::multibody::load_urdf_str(&floating, std::path::Path::new("saff-rooted"), options)
+            .unwrap();
+    let urdf = load_fixture_model(&fixture("saff"));
+    assert_eq!(rooted.joints[0].name, "root_joint");
+    let (mut a, mut b) = (Data::new(&rooted), Data::new(&urdf));
+    for q in [[0.3, -0.8], [1.2, -1.1]] {
+        assert_eq!(mb::crba(&rooted, &mut a, &q), mb::crba(&urdf, &mut b, &q));
+        assert_eq!(
+            mb::rnea(&rooted, &mut a, &q, &[0.2, 0.1], &[1.0, -2.0]),
+            mb::rnea(&urdf, &mut b, &q, &[0.2, 0.1], &[1.0, -2.0])
+        );
+    }
+}

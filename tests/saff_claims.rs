@@ -405,3 +405,65 @@ fn halving_dt_moves_the_stance_trajectory_by_less_than_a_micrometre() {
     eprintln!("stance, dt vs dt/2: {worst:.2e} m");
     assert!(worst < 1e-6, "dt vs dt/2: {worst:e} m");
 }
+
+#[test]
+fn lyapunov_rate_of_equation_17_matches_the_simulated_energy_decay() {
+    // In stance the controller achieves f_R,des (eq. 60), so eq. (17) gives V̇ = −d_R ż̃_R²
+    // (eq. 61); compare with the central difference of the simulated V. V decays like
+    // t² e^(−2ωt), ω = 20 s⁻¹: the difference's relative error is about (2ω dt)²/6 ≈ 3e-4,
+    // a few times more where V̇ is small; the bound is 1e-3.
+    use saffron::multibody::{load_urdf, Data, Root};
+    use saffron::tasks::mptc::{desired_task_force, lyapunov_rate, task_force};
+    let s = scenario("saff_fall");
+    let run = run(&s);
+    let model = load_urdf(repo_path("models/saff.urdf"), Root::Fixed).unwrap();
+    let mut data = Data::new(&model);
+    let gains = saffron::control::saff::SaffGains {
+        stiffness: K_R,
+        damping: D_R,
+        foot_stiffness: K_R,
+        foot_damping: D_R,
+    };
+    let mut controller =
+        saffron::control::saff::SaffController::new(&model, SaffControllerKind::Rcf, gains)
+            .unwrap();
+    controller.set_reference(
+        saffron::control::saff::RelativeReference {
+            z: 1.0,
+            zdot: 0.0,
+            zddot: 0.0,
+        },
+        0.0,
+    );
+    let mut worst: f64 = 0.0;
+    for w in run
+        .rows
+        .windows(3)
+        .filter(|w| w[1].t > 0.01 && w[1].t < 0.5)
+    {
+        let r = &w[1];
+        let q = [r.z_trunk, r.z_foot - r.z_trunk];
+        let v = [r.vz_trunk, r.vz_foot - r.vz_trunk];
+        let tau_j = controller.torque(&model, &mut data, &q, &v).unwrap();
+        // Actual generalized force in stance: Sᵀ τ_j + J_2ᵀ w_2 = [w, τ_j + w].
+        let generalized = nalgebra::DVector::from_vec(vec![r.w_foot, tau_j + r.w_foot]);
+        let state = &controller.inner.task_states()[0];
+        let reference = &controller.references()[0];
+        let task_gains = &controller.inner.tasks[0].1;
+        let mut desired = nalgebra::DVector::zeros(1);
+        let mut actual = nalgebra::DVector::zeros(1);
+        desired_task_force(state, task_gains, reference, &mut desired);
+        task_force(state, &generalized, &mut actual);
+        let rate = lyapunov_rate(state, task_gains, reference, &desired, &actual);
+        let zr_dot = relative_velocity(r);
+        assert!(
+            (rate + D_R * zr_dot * zr_dot).abs() <= 1e-9 * (D_R * zr_dot * zr_dot).max(1e-9),
+            "eq. (61) at t = {}",
+            r.t
+        );
+        let numeric = (w[2].lyapunov - w[0].lyapunov) / (w[2].t - w[0].t);
+        worst = worst.max((rate - numeric).abs() / numeric.abs().max(1e-6));
+    }
+    eprintln!("eq. (17) vs dV/dt of the simulation: worst relative difference {worst:.2e}");
+    assert!(worst < 1e-3, "eq. (17) vs simulated dV/dt: {worst:e}");
+}

@@ -1,6 +1,7 @@
 //! Eq. (35)'s insight in 3D: on every free-floating robot, gravity exerts no force on a
 //! relative CoM-to-frame task, `T_R τ_g = 0`, for every frame and state, while it does on the
 //! absolute CoM task (`T_com τ_g = m g ẑ` with z up; `−m g` in the paper's z-down eq. 19).
+//! The same holds for a frame relative to another frame.
 
 mod common;
 

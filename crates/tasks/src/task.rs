@@ -13,6 +13,9 @@ pub enum TaskKind {
     FramePosition { frame: usize },
     /// Relative CoM-to-frame position `x_R = p_com − p_frame` (Sec. IV-C, eq. 27).
     RelativeComToFrame { frame: usize },
+    /// Relative frame-to-frame position `x = p_frame − p_base` (e.g. one foot relative to the
+    /// other): like the relative CoM task, gravity-free on a free-floating robot.
+    RelativeFramePosition { frame: usize, base: usize },
     /// Positions of one-DoF joints (a posture task).
     JointPosture { joints: Vec<usize> },
 }
@@ -86,6 +89,20 @@ impl Task {
             },
             axes,
         )
+    }
+
+    /// Relative position of `frame` with respect to `base`.
+    pub fn relative_frame_position(
+        model: &Model,
+        frame: &str,
+        base: &str,
+        axes: &[usize],
+    ) -> Result<Task, TaskError> {
+        let kind = TaskKind::RelativeFramePosition {
+            frame: Task::frame(model, frame)?,
+            base: Task::frame(model, base)?,
+        };
+        Task::cartesian(kind, axes)
     }
 
     /// Joint posture task over named one-DoF joints.
@@ -181,6 +198,10 @@ impl Task {
             TaskKind::RelativeComToFrame { frame } => {
                 add_com(self, data, state, 1.0);
                 add_frame(self, model, data, *frame, state, -1.0);
+            }
+            TaskKind::RelativeFramePosition { frame, base } => {
+                add_frame(self, model, data, *frame, state, 1.0);
+                add_frame(self, model, data, *base, state, -1.0);
             }
             TaskKind::JointPosture { joints } => {
                 for (r, &j) in joints.iter().enumerate() {

@@ -1,0 +1,249 @@
+//! Allocation-free dense kernels on column-major nalgebra buffers.
+
+use nalgebra::{DMatrix, DVector};
+
+/// Square-root weighting: `sb ← W^½ b` and `s ← W^½ A` (m × n), or its transpose
+/// `s ← (W^½ A)ᵀ` (n × m) if `transposed`, so that ½‖Au − b‖²_W = ½‖S u − sb‖².
+/// Buffers must have their final sizes.
+pub(crate) fn sqrt_weighted(
+    a: &DMatrix<f64>,
+    b: &DVector<f64>,
+    weights: &DVector<f64>,
+    transposed: bool,
+    s: &mut DMatrix<f64>,
+    sb: &mut DVector<f64>,
+) {
+    let (m, n) = a.shape();
+    // sb holds W^½ while S is scaled, then W^½ b.
+    for (sbi, wi) in sb.iter_mut().zip(weights.iter()) {
+        *sbi = wi.sqrt();
+    }
+    if m > 0 {
+        let (a, sw) = (a.as_slice(), sb.as_slice());
+        let s = s.as_mut_slice();
+        if transposed {
+            for (j, a_col) in a.chunks_exact(m).enumerate() {
+                for (i, (ai, wi)) in a_col.iter().zip(sw).enumerate() {
+                    s[i * n + j] = wi * ai;
+                }
+            }
+        } else {
+            for (s_col, a_col) in s.chunks_exact_mut(m).zip(a.chunks_exact(m)) {
+                for ((x, ai), wi) in s_col.iter_mut().zip(a_col).zip(sw) {
+                    *x = wi * ai;
+                }
+            }
+        }
+    }
+    for (sbi, bi) in sb.iter_mut().zip(b.iter()) {
+        *sbi *= bi;
+    }
+}
+
+/// Gram matrix of the columns: `gram ← XᵀX + εI` (full symmetric), one contiguous dot
+/// product per entry of the upper triangle.
+pub(crate) fn column_gram(x: &DMatrix<f64>, regularization: f64, gram: &mut DMatrix<f64>) {
+    let (rows, cols) = x.shape();
+    let x = x.as_slice();
+    let g = gram.as_mut_slice();
+    for j in 0..cols {
+        let xj = &x[j * rows..(j + 1) * rows];
+        for i in 0..=j {
+            let v = dot(&x[i * rows..(i + 1) * rows], xj);
+            g[j * cols + i] = v;
+            g[i * cols + j] = v;
+        }
+        g[j * cols + j] += regularization;
+    }
+}
+
+/// Gram matrix of the rows: `gram ← XXᵀ + εI` (full symmetric), accumulated as Σ_k x_k x_kᵀ
+/// over the columns x_k of X (contiguous rank-one updates of the lower triangle, mirrored).
+pub(crate) fn row_gram(x: &DMatrix<f64>, regularization: f64, gram: &mut DMatrix<f64>) {
+    let rows = x.nrows();
+    gram.fill(0.0);
+    if rows == 0 {
+        return;
+    }
+    let g = gram.as_mut_slice();
+    for col in x.as_slice().chunks_exact(rows) {
+        for k in 0..rows {
+            let ck = col[k];
+            if ck != 0.0 {
+                for (v, ci) in g[k * rows + k..(k + 1) * rows].iter_mut().zip(&col[k..]) {
+                    *v += ci * ck;
+                }
+            }
+        }
+    }
+    for k in 0..rows {
+        g[k * rows + k] += regularization;
+        for i in k + 1..rows {
+            g[i * rows + k] = g[k * rows + i];
+        }
+    }
+}
+
+/// y ← Mᵀ x for a column-major matrix (one contiguous dot product per column).
+pub(crate) fn mat_tr_vec(mat: &DMatrix<f64>, x: &DVector<f64>, y: &mut DVector<f64>) {
+    let rows = mat.nrows();
+    if rows == 0 {
+        y.fill(0.0);
+        return;
+    }
+    for (yj, col) in y.iter_mut().zip(mat.as_slice().chunks_exact(rows)) {
+        *yj = dot(col, x.as_slice());
+    }
+}
+
+/// Σ_k x_k y_k over two slices of equal length (four accumulators, so that it vectorizes).
+#[inline]
+pub(crate) fn dot(x: &[f64], y: &[f64]) -> f64 {
+    let mut acc = [0.0f64; 4];
+    let (xc, yc) = (x.chunks_exact(4), y.chunks_exact(4));
+    let (xr, yr) = (xc.remainder(), yc.remainder());
+    for (a, b) in xc.zip(yc) {
+        for l in 0..4 {
+            acc[l] += a[l] * b[l];
+        }
+    }
+    let mut sum = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+    for (a, b) in xr.iter().zip(yr) {
+        sum += a * b;
+    }
+    sum
+}
+
+/// y ← M x for a column-major matrix (column axpys, contiguous access).
+pub(crate) fn mat_vec(mat: &DMatrix<f64>, x: &[f64], y: &mut [f64]) {
+    let rows = mat.nrows();
+    y.fill(0.0);
+    if rows == 0 {
+        return;
+    }
+    for (col, xj) in mat.as_slice().chunks_exact(rows).zip(x.iter()) {
+        for (yi, mij) in y.iter_mut().zip(col) {
+            *yi += mij * xj;
+        }
+    }
+}
+
+/// In-place Cholesky factorization H = L Lᵀ (right-looking, column oriented): on entry `l`
+/// holds H (only its lower triangle is read), on success its lower triangle holds L (the
+/// strict upper triangle is left untouched). Returns false when a pivot is not positive, not
+/// finite, or below `1e-14 · max_j H_jj` — H is then treated as not positive definite.
+pub(crate) fn cholesky_in_place(l: &mut DMatrix<f64>) -> bool {
+    let n = l.nrows();
+    let l = l.as_mut_slice();
+    let mut max_diag = 0.0f64;
+    for j in 0..n {
+        max_diag = max_diag.max(l[j * n + j].abs());
+    }
+    let threshold = 1e-14 * max_diag;
+    for j in 0..n {
+        let d = l[j * n + j];
+        // NaN fails `d > threshold`: a NaN pivot is rejected too.
+        let accepted = d > threshold && d.is_finite();
+        if !accepted {
+            return false;
+        }
+        let s = d.sqrt();
+        let inv = 1.0 / s;
+        l[j * n + j] = s;
+        for x in &mut l[j * n + j + 1..(j + 1) * n] {
+            *x *= inv;
+        }
+        // Rank-one update of the trailing lower triangle: H_ik −= L_ij L_kj for i ≥ k > j.
+        let (done, rest) = l.split_at_mut((j + 1) * n);
+        let col_j = &done[j * n..];
+        for k in j + 1..n {
+            let lkj = col_j[k];
+            if lkj != 0.0 {
+                let col_k = &mut rest[(k - j - 1) * n..(k - j) * n];
+                for (x, lij) in col_k[k..].iter_mut().zip(&col_j[k..]) {
+                    *x -= lij * lkj;
+                }
+            }
+        }
+    }
+    true
+}
+
+/// Solves L Lᵀ x = x in place, with L the lower triangle of `l` from [`cholesky_in_place`]:
+/// forward substitution L y = x, then backward substitution Lᵀ x = y.
+pub(crate) fn cholesky_solve_in_place(l: &DMatrix<f64>, x: &mut DVector<f64>) {
+    let n = l.nrows();
+    let l = l.as_slice();
+    let x = x.as_mut_slice();
+    for j in 0..n {
+        let col = &l[j * n..(j + 1) * n];
+        let yj = x[j] / col[j];
+        x[j] = yj;
+        for (xi, lij) in x[j + 1..].iter_mut().zip(&col[j + 1..]) {
+            *xi -= lij * yj;
+        }
+    }
+    for j in (0..n).rev() {
+        let col = &l[j * n..(j + 1) * n];
+        let s = x[j] - dot(&col[j + 1..], &x[j + 1..]);
+        x[j] = s / col[j];
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cholesky_matches_nalgebra() {
+        // H = BᵀB + I for a fixed pseudo-random B; compare L and the solve with nalgebra.
+        let n = 17;
+        let b = DMatrix::from_fn(n + 3, n, |i, j| ((i * 7 + j * 13) % 11) as f64 / 5.0 - 1.0);
+        let h = b.transpose() * &b + DMatrix::identity(n, n);
+        let mut l = h.clone();
+        assert!(cholesky_in_place(&mut l));
+        let reference = h.clone().cholesky().unwrap();
+        let lower = l.lower_triangle();
+        assert!((&lower - reference.l()).amax() < 1e-12);
+        let rhs = DVector::from_fn(n, |i, _| i as f64 - 3.0);
+        let mut x = rhs.clone();
+        cholesky_solve_in_place(&l, &mut x);
+        assert!((&h * &x - &rhs).amax() < 1e-10);
+    }
+
+    #[test]
+    fn cholesky_rejects_indefinite_and_singular() {
+        let mut indefinite = DMatrix::from_row_slice(2, 2, &[1.0, 2.0, 2.0, 1.0]);
+        assert!(!cholesky_in_place(&mut indefinite));
+        let mut singular = DMatrix::from_row_slice(2, 2, &[1.0, 1.0, 1.0, 1.0]);
+        assert!(!cholesky_in_place(&mut singular));
+        let mut nan = DMatrix::from_row_slice(1, 1, &[f64::NAN]);
+        assert!(!cholesky_in_place(&mut nan));
+    }
+
+    #[test]
+    fn weighting_and_grams_match_dense_products() {
+        let (m, n) = (5, 7);
+        let a = DMatrix::from_fn(m, n, |i, j| (i as f64 + 1.0) * 0.3 - j as f64 * 0.7);
+        let b = DVector::from_fn(m, |i, _| i as f64 * 0.5 - 1.0);
+        let w = DVector::from_fn(m, |i, _| 1.0 + i as f64);
+        let (mut s, mut sb) = (DMatrix::zeros(m, n), DVector::zeros(m));
+        sqrt_weighted(&a, &b, &w, false, &mut s, &mut sb);
+        let mut st = DMatrix::zeros(n, m);
+        sqrt_weighted(&a, &b, &w, true, &mut st, &mut sb);
+        assert_eq!(st, s.transpose());
+        let wd = DMatrix::from_diagonal(&w);
+        let h_ref = a.transpose() * &wd * &a + DMatrix::identity(n, n) * 0.25;
+        let (mut h1, mut h2) = (DMatrix::zeros(n, n), DMatrix::zeros(n, n));
+        column_gram(&s, 0.25, &mut h1);
+        row_gram(&st, 0.25, &mut h2);
+        assert!((h1 - &h_ref).amax() < 1e-12);
+        assert!((h2 - &h_ref).amax() < 1e-12);
+        let mut r = DVector::zeros(n);
+        mat_tr_vec(&s, &sb, &mut r);
+        let r_ref = a.transpose() * &wd * &b;
+        assert!((&r - &r_ref).amax() < 1e-12);
+        mat_vec(&st, sb.as_slice(), r.as_mut_slice());
+        assert!((&r - &r_ref).amax() < 1e-12);
+    }
+}

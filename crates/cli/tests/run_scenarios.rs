@@ -234,7 +234,7 @@ fn diverging_simulation_keeps_the_csv_up_to_the_failure() {
             "{simulator}: names the step: {stderr}"
         );
         let rows = std::fs::read_to_string(&csv).unwrap().lines().count() - 1;
-        assert!(rows >= 1 && rows < 501, "{simulator}: {rows} rows kept");
+        assert!((1..501).contains(&rows), "{simulator}: {rows} rows kept");
         eprintln!("{simulator}: {stderr}");
     }
 }

@@ -2,34 +2,20 @@
 //! (Unitree G1 with hands, free-flyer). `cargo bench --bench multibody`.
 
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
-use nalgebra::{DVector, Matrix6xX};
+use nalgebra::Matrix6xX;
 use rand::rngs::StdRng;
 use rand::SeedableRng;
-use saffron::multibody::{self as mb, Data, LoadOptions, Model, Root};
+use saffron::multibody::{self as mb, Data, LoadOptions, Model, RandomState as State, Root};
 use std::hint::black_box;
 
 const HUMANOID: &str = "tests/fixtures/robots/humanoid/g1_29dof_with_hand_rev_1_0.urdf";
-
-struct State {
-    q: DVector<f64>,
-    v: DVector<f64>,
-    a: DVector<f64>,
-    tau: DVector<f64>,
-}
 
 fn setup() -> (Model, Vec<State>) {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(HUMANOID);
     let model =
         mb::load_urdf_with(path, LoadOptions::new(Root::FreeFlyer)).expect("humanoid loads");
     let mut rng = StdRng::seed_from_u64(1);
-    let states = (0..64)
-        .map(|_| State {
-            q: mb::random_configuration(&model, &mut rng),
-            v: mb::random_tangent(&model, &mut rng, 2.0),
-            a: mb::random_tangent(&model, &mut rng, 2.0),
-            tau: mb::random_tangent(&model, &mut rng, 20.0),
-        })
-        .collect();
+    let states = (0..64).map(|_| State::new(&model, &mut rng)).collect();
     (model, states)
 }
 

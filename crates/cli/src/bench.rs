@@ -5,10 +5,9 @@
 
 use crate::input::load_model;
 use clap::Args;
-use nalgebra::{DVector, Matrix3xX, Matrix6xX};
 use rand::rngs::StdRng;
 use rand::SeedableRng;
-use saffron_multibody::{self as mb, Data, Model};
+use saffron_multibody::{self as mb, Data, Model, RandomState as State};
 use serde_json::{json, Map};
 use std::hint::black_box;
 use std::path::PathBuf;
@@ -33,13 +32,6 @@ pub struct BenchArgs {
     /// Print JSON (otherwise a table).
     #[arg(long)]
     json: bool,
-}
-
-struct State {
-    q: DVector<f64>,
-    v: DVector<f64>,
-    a: DVector<f64>,
-    tau: DVector<f64>,
 }
 
 type Algorithm = fn(&Model, &mut Data, &State);
@@ -112,16 +104,9 @@ pub fn run(args: &BenchArgs) -> Result<String, String> {
     let model = load_model(&args.model, &args.root, args.allow_unphysical_inertia)?;
     let mut rng = StdRng::seed_from_u64(2026);
     let states: Vec<State> = (0..args.states)
-        .map(|_| State {
-            q: mb::random_configuration(&model, &mut rng),
-            v: mb::random_tangent(&model, &mut rng, 2.0),
-            a: mb::random_tangent(&model, &mut rng, 2.0),
-            tau: mb::random_tangent(&model, &mut rng, 20.0),
-        })
+        .map(|_| State::new(&model, &mut rng))
         .collect();
     let mut data = Data::new(&model);
-    // Touch the outputs once so they are not optimized out.
-    black_box((Matrix6xX::<f64>::zeros(0), Matrix3xX::<f64>::zeros(0)));
     let mut medians = Map::new();
     for (name, f) in ALGORITHMS {
         let ns = time_per_call(&model, &mut data, &states, args.rounds, f);

@@ -2,22 +2,9 @@
 //! item, nothing on stdout.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
 
-fn saffron(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_saffron"))
-        .args(args)
-        .output()
-        .expect("run saffron")
-}
-
-fn repo(relative: &str) -> String {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../..")
-        .join(relative)
-        .display()
-        .to_string()
-}
+use common::{repo, saffron};
 
 /// Writes `text` to a fresh file under the target directory.
 fn urdf_file(name: &str, text: &str) -> PathBuf {

@@ -2,22 +2,9 @@
 //! one line naming the key, and leave no output file behind.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
 
-fn saffron(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_saffron"))
-        .args(args)
-        .output()
-        .expect("run saffron")
-}
-
-fn repo(relative: &str) -> String {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../..")
-        .join(relative)
-        .display()
-        .to_string()
-}
+use common::{repo, saffron};
 
 fn out_dir(name: &str) -> PathBuf {
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))

@@ -1,71 +1,65 @@
-//! Sparse `M = Lᵀ D L` factorization exploiting the tree (Featherstone, *RBDA* §6.5, `LTDL`):
-//! `L` has non-zeros only where one DoF supports another, so factorization and solves cost
+//! Sparse `M = U D Uᵀ` factorization exploiting the tree (Featherstone, *RBDA* §6.5; the
+//! left-looking form of Pinocchio's `cholesky::decompose`): `U` is unit upper triangular with
+//! `U[j, k] ≠ 0` only where DoF `j` supports DoF `k`, so factorization and solves cost
 //! `O(Σ depth²)` instead of `O(nv³)`.
 //!
-//! The factors are kept in the upper triangle of a column-major matrix, `U = Lᵀ` above the
-//! diagonal and `D` on it, so every inner loop walks down one contiguous column. The ancestors
-//! of an ancestor of `k` are the tail of `k`'s own ancestor list.
+//! With depth-first ordering the descendants of DoF `k` are the contiguous range
+//! `k + 1 ..= k + n_k`. Row `k` of `U` is stored as column `k` of a column-major matrix (below
+//! the diagonal), so every inner product runs over one contiguous slice; `D` is kept apart.
 
 use crate::data::Data;
 use crate::model::Model;
 
-/// Factors `data.mass_matrix` (as left by [`crate::crba`]) into `Lᵀ D L`, kept in `Data`.
+#[inline]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// Factors `data.mass_matrix` (as left by [`crate::crba`]) into `U D Uᵀ`, kept in `Data`.
+///
+/// For `k` from the leaves up, with `s = k + 1 .. k + n_k` its descendants:
+/// `D_k = M_kk − U_k,s D_s U_k,sᵀ` and, for each ancestor `j`,
+/// `U_jk = (M_jk − U_j,s D_s U_k,sᵀ) / D_k`.
 pub fn decompose(model: &Model, data: &mut Data) {
     let n = model.nv;
-    let h = data.ltdl.as_mut_slice();
+    let u = data.ltdl.as_mut_slice();
     let m = data.mass_matrix.as_slice();
-    for k in 0..n {
-        let column = k * n;
-        h[column + k] = m[column + k];
-        for &j in &model.dof_ancestors[k] {
-            h[column + j] = m[column + j];
-        }
-    }
-    let column_values = &mut data.ltdl_scratch;
+    let (d, weighted) = (&mut data.ltdl_diagonal, &mut data.ltdl_scratch);
     for k in (0..n).rev() {
-        // Columns before k (mutable) and column k itself, split to borrow both.
-        let (before, from_k) = h.split_at_mut(k * n);
-        let column_k = &mut from_k[..n];
-        let d_k = column_k[k];
-        let ancestors = &model.dof_ancestors[k];
-        // Column k's entries at its ancestors, gathered once: the inner loop reads them in order.
-        for (value, &i) in column_values.iter_mut().zip(ancestors) {
-            *value = column_k[i];
+        let s = k + 1..k + 1 + model.dof_descendants[k];
+        let len = s.len();
+        let row_k = &u[k * n + s.start..k * n + s.end];
+        for ((w, &uk), &di) in weighted.iter_mut().zip(row_k).zip(&d[s.clone()]) {
+            *w = uk * di;
         }
-        let values = &column_values[..ancestors.len()];
-        for (p, &i) in ancestors.iter().enumerate() {
-            let a = values[p] / d_k;
-            let column_i = &mut before[i * n..i * n + n];
-            column_i[i] -= a * values[p];
-            for (&j, &value) in ancestors[p + 1..].iter().zip(&values[p + 1..]) {
-                column_i[j] -= a * value;
-            }
-            column_k[i] = a;
+        let weighted = &weighted[..len];
+        d[k] = m[k * n + k] - dot(row_k, weighted);
+        for &j in &model.dof_ancestors[k] {
+            let row_j = &u[j * n + s.start..j * n + s.end];
+            // M is symmetric: M_jk is entry (j, k), column k.
+            let u_jk = (m[k * n + j] - dot(row_j, weighted)) / d[k];
+            u[j * n + k] = u_jk;
         }
     }
 }
 
-/// Solves `M x = b` in place (`x` holds `b` on entry) with the factors of [`decompose`].
+/// Solves `M x = b` in place (`x` holds `b` on entry) with the factors of [`decompose`]:
+/// `U y = b`, `z = D⁻¹ y`, `Uᵀ x = z`.
 pub fn solve_in_place(model: &Model, data: &Data, x: &mut [f64]) {
     let n = model.nv;
-    let h = data.ltdl.as_slice();
-    // Lᵀ y = b, leaves to root.
-    for i in (0..n).rev() {
-        let xi = x[i];
-        for &j in &model.dof_ancestors[i] {
-            x[j] -= h[i * n + j] * xi;
-        }
+    let u = data.ltdl.as_slice();
+    for k in (0..n).rev() {
+        let s = k + 1..k + 1 + model.dof_descendants[k];
+        x[k] -= dot(&u[k * n + s.start..k * n + s.end], &x[s]);
     }
-    for (i, xi) in x.iter_mut().enumerate() {
-        *xi /= h[i * n + i];
+    for (xi, di) in x.iter_mut().zip(&data.ltdl_diagonal) {
+        *xi /= di;
     }
-    // L x = D⁻¹ y, root to leaves.
-    for i in 0..n {
-        let column = &h[i * n..i * n + n];
-        let sum: f64 = model.dof_ancestors[i]
+    for k in 0..n {
+        let sum: f64 = model.dof_ancestors[k]
             .iter()
-            .map(|&j| column[j] * x[j])
+            .map(|&j| u[j * n + k] * x[j])
             .sum();
-        x[i] -= sum;
+        x[k] -= sum;
     }
 }

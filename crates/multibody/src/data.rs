@@ -51,9 +51,10 @@ pub struct Data {
     pub(crate) aba_small_u: DVector<f64>,
     /// ABA `D⁻¹` for each joint (top-left `nv × nv` block used).
     pub(crate) aba_dinv: Vec<Matrix6<f64>>,
-    /// Sparse `Lᵀ D L` factors of `M` (unit `L` below the diagonal, `D` on it).
+    /// Sparse `U D Uᵀ` factors of `M`: row `k` of `U` stored as column `k`, below the diagonal.
     pub(crate) ltdl: DMatrix<f64>,
-    /// One column of the factors gathered at a DoF's ancestors.
+    /// `D` of the factorization, and a scratch row `U_k,s D_s`.
+    pub(crate) ltdl_diagonal: Vec<f64>,
     pub(crate) ltdl_scratch: Vec<f64>,
 }
 
@@ -88,6 +89,7 @@ impl Data {
             aba_small_u: DVector::zeros(nv),
             aba_dinv: vec![Matrix6::zeros(); nb],
             ltdl: DMatrix::zeros(nv, nv),
+            ltdl_diagonal: vec![0.0; nv],
             ltdl_scratch: vec![0.0; nv],
         }
     }

@@ -49,5 +49,5 @@ pub use kinematics::{
 };
 pub use model::{Frame, Joint, JointLimits, Mimic, Model, Root};
 pub use rnea::{gravity_torques, nonlinear_effects, rnea};
-pub use sampling::{random_configuration, random_tangent};
+pub use sampling::{random_configuration, random_tangent, RandomState};
 pub use urdf::{load_urdf, load_urdf_str, load_urdf_with, LoadOptions};

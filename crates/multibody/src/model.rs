@@ -101,6 +101,9 @@ pub struct Model {
     /// The strict ancestors of each degree of freedom, nearest first (the non-zero pattern
     /// of its column of `M` above the diagonal).
     pub dof_ancestors: Vec<Vec<usize>>,
+    /// Number of descendants of each degree of freedom: with depth-first ordering they are the
+    /// contiguous range `k + 1 ..= k + dof_descendants[k]`.
+    pub dof_descendants: Vec<usize>,
     /// The joint owning each degree of freedom.
     pub dof_joint: Vec<usize>,
     pub gravity: Vector3<f64>,
@@ -137,6 +140,13 @@ impl Model {
         let dof_ancestors = (0..nv)
             .map(|k| std::iter::successors(dof_parent[k], |&j| dof_parent[j]).collect())
             .collect();
+        let mut subtree = vec![1; nv];
+        for k in (0..nv).rev() {
+            if let Some(p) = dof_parent[k] {
+                subtree[p] += subtree[k];
+            }
+        }
+        let dof_descendants = subtree.iter().map(|s| s - 1).collect();
         Model {
             name,
             joints,
@@ -146,6 +156,7 @@ impl Model {
             nv,
             dof_parent,
             dof_ancestors,
+            dof_descendants,
             dof_joint,
             gravity: GRAVITY,
         }

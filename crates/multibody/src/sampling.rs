@@ -43,3 +43,23 @@ pub fn random_configuration(model: &Model, rng: &mut impl Rng) -> DVector<f64> {
 pub fn random_tangent(model: &Model, rng: &mut impl Rng, scale: f64) -> DVector<f64> {
     DVector::from_fn(model.nv, |_, _| rng.random_range(-scale..scale))
 }
+
+/// A random state for benchmarks: configuration, velocity and acceleration in ±2, torques in ±20.
+#[derive(Clone, Debug)]
+pub struct RandomState {
+    pub q: DVector<f64>,
+    pub v: DVector<f64>,
+    pub a: DVector<f64>,
+    pub tau: DVector<f64>,
+}
+
+impl RandomState {
+    pub fn new(model: &Model, rng: &mut impl Rng) -> RandomState {
+        RandomState {
+            q: random_configuration(model, rng),
+            v: random_tangent(model, rng, 2.0),
+            a: random_tangent(model, rng, 2.0),
+            tau: random_tangent(model, rng, 20.0),
+        }
+    }
+}

@@ -1,50 +1,152 @@
-//! Real-time factor of the rapier backend: the G1 humanoid (nv = 49) standing on two sole boxes,
-//! held by a joint PD around the static-equilibrium torques of its posture, at dt = 1 ms.
+//! Real-time factor of the rapier backend: a humanoid standing on two sole boxes, held by a
+//! joint PD around the static-equilibrium torques of its posture, at dt = 1 ms. The robot is the
+//! G1 humanoid (nv = 49, the default) or the project's own biped (`models/biped.urdf`, nv = 31).
 //!
 //! ```text
-//! cargo run -p saffron-sim --release --example rapier_humanoid_rtf [seconds] [substeps]
+//! cargo run -p saffron-sim --release --example rapier_humanoid_rtf [seconds] [substeps] [g1|biped]
 //! ```
 //!
 //! Prints steps per second, the real-time factor, and where the time goes: rapier's
 //! `PhysicsPipeline::step`, the backend's own work inside `RapierSim::step`, and the PD.
 
 use nalgebra::{DMatrix, DVector, Matrix6xX, Vector3};
-use saffron_multibody::{
-    compute_frame_jacobian, crba, gravity_torques, update_frame_placements, Data, Root,
+use saffron_multibody::{compute_frame_jacobian, crba, gravity_torques, Data, Model, Root};
+use saffron_sim::rapier::{
+    collision_shapes_from_urdf, ContactShape, RapierOptions, RapierSim, Shape,
 };
-use saffron_sim::rapier::{ContactShape, RapierOptions, RapierSim};
 use std::time::{Duration, Instant};
 
-const HUMANOID: &str = concat!(
-    env!("CARGO_MANIFEST_DIR"),
-    "/../../tests/fixtures/robots/humanoid/g1_29dof_with_hand_rev_1_0.urdf"
-);
+/// The two feet of either robot: the links carrying the sole boxes, where the contact wrenches
+/// of the equilibrium are taken.
+const FEET: [&str; 2] = ["left_ankle_roll_link", "right_ankle_roll_link"];
 
-/// Sole box half extents (0.2 × 0.1 × 0.02 m) and centre in the ankle roll frame. The URDF's
+/// A slight crouch, shared by both robots (same joint names, knee flexion positive).
+const LEG_CROUCH: [(&str, f64); 6] = [
+    ("left_hip_pitch_joint", -0.3),
+    ("left_knee_joint", 0.6),
+    ("left_ankle_pitch_joint", -0.3),
+    ("right_hip_pitch_joint", -0.3),
+    ("right_knee_joint", 0.6),
+    ("right_ankle_pitch_joint", -0.3),
+];
+
+/// G1 sole box half extents (0.2 × 0.1 × 0.02 m) and centre in the ankle roll frame. The URDF's
 /// four contact spheres of each foot sit at x ∈ [−0.05, 0.12], |y| ≤ 0.03, z = −0.03 with
 /// radius 0.005: the box spans x ∈ [−0.065, 0.135] with its bottom at z = −0.035, their lowest
 /// point. At q = 0 the ankle roll frame is aligned with the pelvis, so the sole is flat.
-const SOLE_HALF: [f64; 3] = [0.1, 0.05, 0.01];
-const SOLE_CENTER: [f64; 3] = [0.035, 0.0, -0.025];
+const G1_SOLE_HALF: [f64; 3] = [0.1, 0.05, 0.01];
+const G1_SOLE_CENTER: [f64; 3] = [0.035, 0.0, -0.025];
+
+#[derive(Clone, Copy, Debug)]
+enum Robot {
+    G1,
+    /// The biped's feet carry URDF collision boxes (0.20 × 0.12 × 0.03 m) whose bottom faces
+    /// lie on the `<side>_sole` frames, 0.98 m below the pelvis at q = 0.
+    Biped,
+}
+
+impl Robot {
+    fn from_arg(arg: Option<&str>) -> Robot {
+        match arg {
+            None | Some("g1") => Robot::G1,
+            Some("biped") => Robot::Biped,
+            Some(other) => {
+                eprintln!("unknown robot '{other}': expected g1 or biped");
+                std::process::exit(2)
+            }
+        }
+    }
+
+    fn label(self) -> &'static str {
+        match self {
+            Robot::G1 => "G1 humanoid",
+            Robot::Biped => "Saffron biped",
+        }
+    }
+
+    fn urdf(self) -> &'static str {
+        match self {
+            Robot::G1 => concat!(
+                env!("CARGO_MANIFEST_DIR"),
+                "/../../tests/fixtures/robots/humanoid/g1_29dof_with_hand_rev_1_0.urdf"
+            ),
+            Robot::Biped => concat!(env!("CARGO_MANIFEST_DIR"), "/../../models/biped.urdf"),
+        }
+    }
+
+    /// The sole boxes, one per foot of [`FEET`].
+    fn sole_boxes(self, model: &Model) -> Vec<ContactShape> {
+        match self {
+            Robot::G1 => FEET
+                .iter()
+                .map(|name| {
+                    let frame = &model.frames[model.frame_id(name).expect("foot frame")];
+                    ContactShape::aligned_box(
+                        frame.body.expect("feet move"),
+                        frame.placement.act_point(&Vector3::from(G1_SOLE_CENTER)),
+                        Vector3::from(G1_SOLE_HALF),
+                    )
+                })
+                .collect(),
+            Robot::Biped => {
+                let (shapes, warnings) =
+                    collision_shapes_from_urdf(self.urdf(), model).expect("biped URDF reads");
+                for warning in &warnings {
+                    eprintln!("warning: {warning}");
+                }
+                assert_eq!(shapes.len(), FEET.len(), "one collision box per foot");
+                shapes
+            }
+        }
+    }
+
+    /// The reference posture: the crouch, elbows slightly flexed (flexion is positive on the G1,
+    /// negative on the biped).
+    fn posture(self) -> impl Iterator<Item = (&'static str, f64)> {
+        let elbow = match self {
+            Robot::G1 => 0.5,
+            Robot::Biped => -0.5,
+        };
+        LEG_CROUCH
+            .into_iter()
+            .chain([("left_elbow_joint", elbow), ("right_elbow_joint", elbow)])
+    }
+
+    /// Gap (m) between the soles and the ground at the start.
+    fn clearance(self) -> f64 {
+        match self {
+            Robot::G1 => 0.0,
+            Robot::Biped => 1e-3,
+        }
+    }
+}
+
+/// Height of the lowest corner of the (box) contact shapes in the configuration of `data`.
+fn lowest_point(data: &Data, shapes: &[ContactShape]) -> f64 {
+    shapes
+        .iter()
+        .flat_map(|s| {
+            let Shape::Box { half_extents: h } = s.shape else {
+                panic!("the soles are boxes, got {:?}", s.shape)
+            };
+            let pose = data.o_m_i[s.body.expect("feet move")].compose(&s.placement);
+            (0..8).map(move |k| {
+                let sign = |bit: usize| if k >> bit & 1 == 0 { -1.0 } else { 1.0 };
+                let corner = Vector3::new(sign(0) * h.x, sign(1) * h.y, sign(2) * h.z);
+                pose.act_point(&corner).z
+            })
+        })
+        .fold(f64::INFINITY, f64::min)
+}
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let seconds: f64 = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(3.0);
     let substeps: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(4);
+    let robot = Robot::from_arg(args.get(3).map(String::as_str));
 
-    let model = saffron_multibody::load_urdf(HUMANOID, Root::FreeFlyer).expect("humanoid loads");
-    let feet = ["left_ankle_roll_link", "right_ankle_roll_link"];
-    let contact_shapes: Vec<ContactShape> = feet
-        .iter()
-        .map(|name| {
-            let frame = &model.frames[model.frame_id(name).expect("foot frame")];
-            ContactShape::aligned_box(
-                frame.body.expect("feet move"),
-                frame.placement.act_point(&Vector3::from(SOLE_CENTER)),
-                Vector3::from(SOLE_HALF),
-            )
-        })
-        .collect();
+    let model = saffron_multibody::load_urdf(robot.urdf(), Root::FreeFlyer).expect("robot loads");
+    let contact_shapes = robot.sole_boxes(&model);
     let options = RapierOptions {
         substeps,
         contact_shapes,
@@ -52,37 +154,15 @@ fn main() {
     };
     let mut sim = RapierSim::new(&model, &options).expect("simulator builds");
 
-    // A slightly crouched posture; the base height puts the soles on the ground.
+    // The reference posture; the base height puts the soles on the ground (or just above it).
     let mut q_ref = model.neutral();
-    for (joint, angle) in [
-        ("left_hip_pitch_joint", -0.3),
-        ("left_knee_joint", 0.6),
-        ("left_ankle_pitch_joint", -0.3),
-        ("right_hip_pitch_joint", -0.3),
-        ("right_knee_joint", 0.6),
-        ("right_ankle_pitch_joint", -0.3),
-        ("left_elbow_joint", 0.5),
-        ("right_elbow_joint", 0.5),
-    ] {
+    for (joint, angle) in robot.posture() {
         let j = model.joint_id(joint).expect("joint");
         q_ref[model.joints[j].idx_q] = angle;
     }
     let mut data = Data::new(&model);
     saffron_multibody::forward_kinematics_positions(&model, &mut data, q_ref.as_slice());
-    update_frame_placements(&model, &mut data);
-    let sole_bottom = feet
-        .iter()
-        .map(|name| {
-            let pose = data.o_m_f[model.frame_id(name).unwrap()];
-            let bottom = Vector3::new(
-                SOLE_CENTER[0],
-                SOLE_CENTER[1],
-                SOLE_CENTER[2] - SOLE_HALF[2],
-            );
-            pose.act_point(&bottom).z
-        })
-        .fold(f64::INFINITY, f64::min);
-    q_ref[2] -= sole_bottom;
+    q_ref[2] += robot.clearance() - lowest_point(&data, &options.contact_shapes);
     sim.set_state(q_ref.as_slice(), DVector::zeros(model.nv).as_slice())
         .expect("state");
 
@@ -92,7 +172,7 @@ fn main() {
     let g = gravity_torques(&model, &mut data, q_ref.as_slice()).clone();
     let mut jc = DMatrix::zeros(12, model.nv);
     let mut jf = Matrix6xX::zeros(model.nv);
-    for (i, name) in feet.iter().enumerate() {
+    for (i, name) in FEET.iter().enumerate() {
         let f = model.frame_id(name).unwrap();
         compute_frame_jacobian(&model, &mut data, q_ref.as_slice(), f, &mut jf);
         jc.view_mut((6 * i, 0), (6, model.nv)).copy_from(&jf);
@@ -186,9 +266,10 @@ fn main() {
     let weight = model.total_mass() * 9.81;
     let per_step = |d: Duration| d.as_secs_f64() / steps as f64 * 1e6;
     println!(
-        "G1 humanoid (nv = {}), {} sole boxes, dt = {} ms, {substeps} substeps, {seconds} s simulated",
+        "{} (nv = {}), {} sole boxes, dt = {} ms, {substeps} substeps, {seconds} s simulated",
+        robot.label(),
         model.nv,
-        feet.len(),
+        options.contact_shapes.len(),
         options.dt * 1e3
     );
     println!(

@@ -10,9 +10,18 @@
 use crate::data::Data;
 use crate::model::Model;
 
+/// Inner product with four independent partial sums, so the compiler can vectorize it.
 #[inline]
 fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
+    let (a4, b4) = (a.chunks_exact(4), b.chunks_exact(4));
+    let tail: f64 = a4.remainder().iter().zip(b4.remainder()).map(|(x, y)| x * y).sum();
+    let mut partial = [0.0; 4];
+    for (x, y) in a4.zip(b4) {
+        for k in 0..4 {
+            partial[k] += x[k] * y[k];
+        }
+    }
+    (partial[0] + partial[1]) + (partial[2] + partial[3]) + tail
 }
 
 /// Factors `data.mass_matrix` (as left by [`crate::crba`]) into `U D Uᵀ`, kept in `Data`.

@@ -207,7 +207,6 @@ impl Controlled {
     }
 
     /// A CSV row at a state; the controller is evaluated there for its Lyapunov function.
-    #[allow(clippy::too_many_arguments)]
     fn row(&mut self, t: f64, s: &SaffState, tau: f64, w_foot: f64) -> Result<SaffRow, RunError> {
         self.torque(t, &s.q(), &s.v())?;
         let z_com = s.z_com(&self.params);
@@ -360,8 +359,3 @@ impl Controlled {
 
 /// Half size of SAFF's foot box in rapier (m).
 pub const FOOT_BOX_HALF_SIZE: f64 = 0.05;
-
-/// The reference's value at t, for plots.
-pub fn reference_at(reference: &Reference, t: f64) -> f64 {
-    reference.at(t).z
-}

@@ -5,5 +5,6 @@
 
 pub use saffron_control as control;
 pub use saffron_multibody as multibody;
+pub use saffron_qp as qp;
 pub use saffron_sim as sim;
 pub use saffron_tasks as tasks;

@@ -9,4 +9,7 @@
 pub mod saff;
 pub mod task_force;
 
-pub use task_force::{Allocation, ControlError, TaskForceController};
+pub use task_force::{
+    effort_limits, Allocation, AllocationSettings, ContactConstraints, ControlError,
+    TaskForceController,
+};

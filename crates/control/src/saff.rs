@@ -65,7 +65,6 @@ pub struct RelativeReference {
 }
 
 /// One of the paper's controllers on a SAFF model, with its task references.
-#[derive(Clone, Debug)]
 pub struct SaffController {
     pub kind: SaffControllerKind,
     pub inner: TaskForceController,

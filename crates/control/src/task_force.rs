@@ -16,8 +16,11 @@
 
 use nalgebra::{DMatrix, DVector};
 use saffron_multibody::{Data, JointKind, Model};
+use saffron_qp::{Allocator, QpData, QpSettings, QpShape, QpStatus};
 use saffron_tasks::mptc::{desired_task_force, lyapunov, update_task_dynamics};
-use saffron_tasks::{update_dynamics, Task, TaskError, TaskGains, TaskReference, TaskState};
+use saffron_tasks::{
+    update_dynamics, Task, TaskError, TaskGains, TaskKind, TaskReference, TaskState,
+};
 use thiserror::Error;
 
 /// How contact wrenches enter the estimated task forces.
@@ -53,7 +56,6 @@ pub fn actuated_dofs(model: &Model) -> Vec<usize> {
 }
 
 /// Tasks with gains, planned contacts, and every buffer of one control cycle.
-#[derive(Clone, Debug)]
 pub struct TaskForceController {
     pub tasks: Vec<(Task, TaskGains)>,
     pub contacts: Vec<Task>,
@@ -66,8 +68,11 @@ pub struct TaskForceController {
     c: DVector<f64>,
     desired: DVector<f64>,
     desired_k: Vec<DVector<f64>>,
-    normal: DMatrix<f64>,
-    rhs: DVector<f64>,
+    /// The torque-allocation QP (closed form when feasible, clarabel otherwise) and its data.
+    qp: Allocator,
+    qp_data: QpData,
+    status: QpStatus,
+    settings: AllocationSettings,
     /// `T_k J_cᵀ` of one task row, and the generalized-force row of one input.
     row_contact: DVector<f64>,
     /// Inputs `u = [τ_j; w]` and the commanded joint torques `τ_j` (the first part of `u`).
@@ -75,12 +80,76 @@ pub struct TaskForceController {
     torques: DVector<f64>,
 }
 
+/// Weights, regularization and inequality constraints of the allocation.
+///
+/// The allocation minimizes `Σ_k weight_k ‖f_k,des − f_k,est(u)‖² + ε ‖u‖²` over the inputs;
+/// with the defaults (unit weights, `ε = 0`, no constraints) and as many task rows as inputs
+/// this is the exact solution of `f_est = f_des`, as the paper's controllers need.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AllocationSettings {
+    /// Weight of each task's squared task-force error, one per task.
+    pub weights: Vec<f64>,
+    /// Regularization `ε` on the inputs (makes redundant allocations unique).
+    pub regularization: f64,
+    /// `|τ_j| ≤ limit` per actuated DoF (e.g. the URDF efforts).
+    pub torque_limits: Option<DVector<f64>>,
+    /// Friction cones and centre-of-pressure rectangles on the estimated contact wrenches.
+    pub contact: Option<ContactConstraints>,
+}
+
+impl AllocationSettings {
+    pub fn exact(tasks: usize) -> Self {
+        AllocationSettings {
+            weights: vec![1.0; tasks],
+            regularization: 0.0,
+            torque_limits: None,
+            contact: None,
+        }
+    }
+}
+
+/// Constraints on each planned 6D contact's estimated wrench, in the contact frame: an exact
+/// Coulomb cone `‖(f_x, f_y)‖ ≤ μ f_z` and the centre of pressure inside the sole rectangle
+/// `|x| ≤ half_length`, `|y| ≤ half_width` centred on the frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContactConstraints {
+    pub friction: f64,
+    pub half_length: f64,
+    pub half_width: f64,
+}
+
+/// The torque limits of the actuated DoFs from the URDF efforts.
+pub fn effort_limits(model: &Model) -> DVector<f64> {
+    let actuated = actuated_dofs(model);
+    DVector::from_iterator(
+        actuated.len(),
+        actuated
+            .iter()
+            .map(|&k| model.joints[model.dof_joint[k]].limits.effort),
+    )
+}
+
 impl TaskForceController {
+    /// Tasks and planned contacts with the exact allocation ([`AllocationSettings::exact`]).
+    /// Give all planned contacts as one stacked task ([`Task::contact_frames`]) so that their
+    /// wrenches are estimated jointly.
     pub fn new(
         model: &Model,
         tasks: Vec<(Task, TaskGains)>,
         contacts: Vec<Task>,
         allocation: Allocation,
+    ) -> Self {
+        let settings = AllocationSettings::exact(tasks.len());
+        Self::with_settings(model, tasks, contacts, allocation, settings)
+    }
+
+    /// Tasks, planned contacts and allocation settings.
+    pub fn with_settings(
+        model: &Model,
+        tasks: Vec<(Task, TaskGains)>,
+        contacts: Vec<Task>,
+        allocation: Allocation,
+        settings: AllocationSettings,
     ) -> Self {
         let actuated = actuated_dofs(model);
         let task_states: Vec<TaskState> = tasks
@@ -97,6 +166,29 @@ impl TaskForceController {
             } else {
                 0
             };
+        let contact_frames = contact_frame_count(&contacts);
+        let constrained = settings.contact.is_some() && allocation == Allocation::ContactEstimate;
+        let shape = QpShape {
+            n: nu,
+            m,
+            inequalities: if constrained { 4 * contact_frames } else { 0 },
+            cones: if constrained { contact_frames } else { 0 },
+            bounds: settings.torque_limits.is_some(),
+        };
+        let mut qp_data = QpData::new(&shape);
+        qp_data.regularization = settings.regularization;
+        let mut row = 0;
+        for (k, (task, _)) in tasks.iter().enumerate() {
+            let weight = settings.weights.get(k).copied().unwrap_or(1.0);
+            qp_data.weights.rows_mut(row, task.dim()).fill(weight);
+            row += task.dim();
+        }
+        if let Some(limits) = &settings.torque_limits {
+            for i in 0..actuated.len().min(limits.len()) {
+                qp_data.upper[i] = limits[i];
+                qp_data.lower[i] = -limits[i];
+            }
+        }
         TaskForceController {
             desired_k: tasks.iter().map(|(t, _)| DVector::zeros(t.dim())).collect(),
             tasks,
@@ -107,8 +199,10 @@ impl TaskForceController {
             a: DMatrix::zeros(m, nu),
             c: DVector::zeros(m),
             desired: DVector::zeros(m),
-            normal: DMatrix::zeros(nu, nu),
-            rhs: DVector::zeros(nu),
+            qp: Allocator::new(shape, QpSettings::default()),
+            qp_data,
+            status: QpStatus::Unconstrained,
+            settings,
             row_contact: DVector::zeros(nc),
             u: DVector::zeros(nu),
             torques: DVector::zeros(actuated.len()),
@@ -127,6 +221,16 @@ impl TaskForceController {
     /// Desired task forces of the last cycle, one vector per task.
     pub fn desired_task_forces(&self) -> &[DVector<f64>] {
         &self.desired_k
+    }
+
+    /// How the last cycle's allocation was solved.
+    pub fn status(&self) -> &QpStatus {
+        &self.status
+    }
+
+    /// Counts of the allocation's paths (closed form, clarabel, failures).
+    pub fn allocation_stats(&self) -> &saffron_qp::QpStats {
+        self.qp.stats()
     }
 
     /// All inputs of the last cycle: `τ_j`, then the commanded contact wrenches (pseudo-control).
@@ -175,6 +279,9 @@ impl TaskForceController {
             row0 += task.dim();
         }
         self.assemble_allocation();
+        if self.qp.shape().cones > 0 {
+            self.assemble_contact_constraints(data);
+        }
         self.solve()?;
         let na = self.actuated.len();
         self.torques.copy_from(&self.u.rows(0, na));
@@ -203,17 +310,76 @@ impl TaskForceController {
         }
     }
 
-    /// Least-squares solution of `A u = f_des − c` through the normal equations (exact when
-    /// `A` is square and invertible).
+    /// The allocation QP: `min Σ w ‖A u − (f_des − c)‖² + ε ‖u‖²` under the constraints; its
+    /// closed-form optimum when that is feasible (exact), clarabel otherwise.
     fn solve(&mut self) -> Result<(), ControlError> {
-        self.a.tr_mul_to(&self.a, &mut self.normal);
-        self.desired -= &self.c;
-        self.a.tr_mul_to(&self.desired, &mut self.rhs);
-        if !saffron_tasks::mptc::invert_spd_in_place(&mut self.normal) {
-            return Err(ControlError::SingularAllocation);
+        self.qp_data.a.copy_from(&self.a);
+        self.qp_data.b.copy_from(&self.desired);
+        self.qp_data.b -= &self.c;
+        let (u, status) = self.qp.solve(&self.qp_data);
+        self.u.copy_from(u);
+        self.status = status;
+        match &self.status {
+            QpStatus::Failed { .. } if self.qp.shape().cones == 0 && !self.qp.shape().bounds => {
+                Err(ControlError::SingularAllocation)
+            }
+            _ => Ok(()),
         }
-        self.normal.mul_to(&self.rhs, &mut self.u);
-        Ok(())
+    }
+
+    /// Friction cones and CoP rows on the estimated contact wrenches `w = w₀ + B τ_j`
+    /// (`w₀ = T_c h − Λ_c J̇_c v`, `B = −T_c Sᵀ`), each rotated into its contact frame.
+    fn assemble_contact_constraints(&mut self, data: &Data) {
+        let Some(limits) = self.settings.contact else {
+            return;
+        };
+        let Some(contact) = self.contact_states.first() else {
+            return;
+        };
+        let Some(TaskKind::FrameMotions { frames }) = self.contacts.first().map(|t| &t.kind) else {
+            return;
+        };
+        let d = &mut self.qp_data;
+        for (i, &frame) in frames.iter().enumerate() {
+            let rotation = data.o_m_f[frame].rotation;
+            // Local wrench component `axis` of contact i: coefficients on τ_j and offset.
+            let local = |linear: bool, axis: usize, act: Option<usize>| -> f64 {
+                let base = 6 * i + if linear { 0 } else { 3 };
+                (0..3)
+                    .map(|r| {
+                        let value = match act {
+                            Some(dof) => -contact.pinv[(base + r, dof)],
+                            None => contact.nonlinear_force[base + r],
+                        };
+                        rotation[(r, axis)] * value
+                    })
+                    .sum()
+            };
+            // Rows as (coefficient on local force, on local torque) pairs.
+            let cone = [(2, limits.friction, true), (0, 1.0, true), (1, 1.0, true)];
+            for (k, &(axis, scale, linear)) in cone.iter().enumerate() {
+                let row = 3 * i + k;
+                for (col, &dof) in self.actuated.iter().enumerate() {
+                    d.cone_matrix[(row, col)] = scale * local(linear, axis, Some(dof));
+                }
+                d.cone_offset[row] = scale * local(linear, axis, None);
+            }
+            // CoP: ±n_y ≤ L f_z (x of the CoP is −n_y / f_z), ±n_x ≤ W f_z.
+            let cop = [
+                (1, 1.0, limits.half_length),
+                (1, -1.0, limits.half_length),
+                (0, 1.0, limits.half_width),
+                (0, -1.0, limits.half_width),
+            ];
+            for (k, &(axis, sign, half)) in cop.iter().enumerate() {
+                let row = 4 * i + k;
+                for (col, &dof) in self.actuated.iter().enumerate() {
+                    d.g[(row, col)] =
+                        sign * local(false, axis, Some(dof)) - half * local(true, 2, Some(dof));
+                }
+                d.h[row] = -(sign * local(false, axis, None) - half * local(true, 2, None));
+            }
+        }
     }
 
     /// Sum of the tasks' Lyapunov functions (eq. 14) at the last cycle's state.
@@ -225,6 +391,17 @@ impl TaskForceController {
             .map(|(((_, gains), state), reference)| lyapunov(state, gains, reference))
             .sum()
     }
+}
+
+/// Number of 6D contact frames among the planned contacts.
+fn contact_frame_count(contacts: &[Task]) -> usize {
+    contacts
+        .iter()
+        .map(|t| match &t.kind {
+            TaskKind::FrameMotions { frames } => frames.len(),
+            _ => 0,
+        })
+        .sum()
 }
 
 /// `T_k J_cᵀ` for row `r` of task `k`, over all contacts.

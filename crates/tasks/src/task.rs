@@ -18,6 +18,10 @@ pub enum TaskKind {
     RelativeFramePosition { frame: usize, base: usize },
     /// Positions of one-DoF joints (a posture task).
     JointPosture { joints: Vec<usize> },
+    /// The full 6D motion of frames, stacked `[linear; angular]` per frame (world-aligned, at
+    /// each frame's origin): the planned contacts of a contact estimate, whose Jacobian and
+    /// bias acceleration are what matter (`x` holds the positions and zeros).
+    FrameMotions { frames: Vec<usize> },
 }
 
 /// Why a task cannot be built on a model.
@@ -105,6 +109,19 @@ impl Task {
         Task::cartesian(kind, axes)
     }
 
+    /// Planned 6D contacts at the named frames (e.g. both soles), as one stacked task so
+    /// that their wrenches are estimated jointly.
+    pub fn contact_frames(model: &Model, names: &[&str]) -> Result<Task, TaskError> {
+        let frames = names
+            .iter()
+            .map(|n| Task::frame(model, n))
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(Task {
+            kind: TaskKind::FrameMotions { frames },
+            axes: Vec::new(),
+        })
+    }
+
     /// Joint posture task over named one-DoF joints.
     pub fn joint_posture(model: &Model, names: &[&str]) -> Result<Task, TaskError> {
         let joints = names
@@ -129,6 +146,7 @@ impl Task {
     pub fn dim(&self) -> usize {
         match &self.kind {
             TaskKind::JointPosture { joints } => joints.len(),
+            TaskKind::FrameMotions { frames } => 6 * frames.len(),
             _ => self.axes.len(),
         }
     }
@@ -202,6 +220,11 @@ impl Task {
             TaskKind::RelativeFramePosition { frame, base } => {
                 add_frame(self, model, data, *frame, state, 1.0);
                 add_frame(self, model, data, *base, state, -1.0);
+            }
+            TaskKind::FrameMotions { frames } => {
+                for (i, &frame) in frames.iter().enumerate() {
+                    add_frame_motion(model, data, frame, 6 * i, state);
+                }
             }
             TaskKind::JointPosture { joints } => {
                 for (r, &j) in joints.iter().enumerate() {
@@ -285,4 +308,25 @@ fn add_frame(
         bias,
         jacobian,
     );
+}
+
+/// Rows `row0 .. row0 + 6` of a stacked contact task: the frame's 6D Jacobian and bias.
+fn add_frame_motion(model: &Model, data: &Data, frame: usize, row0: usize, state: &mut TaskState) {
+    let TaskState {
+        x,
+        bias,
+        jacobian,
+        frame_jacobian,
+        ..
+    } = state;
+    mb::frame_jacobian(model, data, frame, frame_jacobian);
+    let a = mb::frame_bias_acceleration(model, data, frame);
+    let p = data.o_m_f[frame].translation;
+    for r in 0..6 {
+        x[row0 + r] = if r < 3 { p[r] } else { 0.0 };
+        bias[row0 + r] = a[r];
+        for c in 0..frame_jacobian.ncols() {
+            jacobian[(row0 + r, c)] = frame_jacobian[(r, c)];
+        }
+    }
 }

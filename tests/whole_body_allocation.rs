@@ -9,7 +9,8 @@ use common::repo_path;
 use nalgebra::{DVector, Vector3};
 use saffron::control::task_force::actuated_dofs;
 use saffron::control::{
-    effort_limits, Allocation, AllocationSettings, ContactConstraints, TaskForceController,
+    effort_limits, Allocation, AllocationSettings, ContactConstraints, Feedback,
+    TaskForceController,
 };
 use saffron::multibody::{self as mb, load_urdf, Data, Model, Root};
 use saffron::qp::QpStatus;
@@ -59,6 +60,7 @@ fn controller(model: &Model) -> TaskForceController {
         regularization: 1e-6,
         torque_limits: Some(effort_limits(model)),
         contact: Some(CONTACT),
+        feedback: Feedback::TaskForce,
     };
     let contacts = vec![Task::contact_frames(model, &SOLES).unwrap()];
     TaskForceController::with_settings(

@@ -8,8 +8,9 @@
 
 pub mod saff;
 pub mod task_force;
+pub mod whole_body;
 
 pub use task_force::{
-    effort_limits, Allocation, AllocationSettings, ContactConstraints, ControlError,
+    effort_limits, Allocation, AllocationSettings, ContactConstraints, ControlError, Feedback,
     TaskForceController,
 };

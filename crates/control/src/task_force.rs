@@ -13,11 +13,18 @@
 //! Either way the estimated task forces are affine in the inputs `u`, `f_est = A u + c`, and the
 //! controller solves `A u = f_des − c` (in the least-squares sense when tasks and inputs do not
 //! match in number).
+//!
+//! How the impedance part `D x̃̇ + K x̃` of eq. (16) reaches the joints is a [`Feedback`]: through
+//! the estimate like the rest of `f_des` (the paper's controllers), or passively as joint
+//! torques `Sᵀ`-part of `Jᵀ (D x̃̇ + K x̃)` next to an estimated gravity allocation (what whole-body
+//! RCF on an articulated robot needs; see [`Feedback::Passive`]).
 
 use nalgebra::{DMatrix, DVector};
 use saffron_multibody::{Data, JointKind, Model};
 use saffron_qp::{Allocator, QpData, QpSettings, QpShape, QpStatus};
-use saffron_tasks::mptc::{desired_task_force, lyapunov, update_task_dynamics};
+use saffron_tasks::mptc::{
+    desired_task_force, feedback_task_force, feedforward_task_force, lyapunov, update_task_dynamics,
+};
 use saffron_tasks::{
     update_dynamics, Task, TaskError, TaskGains, TaskKind, TaskReference, TaskState,
 };
@@ -30,6 +37,26 @@ pub enum Allocation {
     ContactEstimate,
     /// Contact wrenches treated as commanded pseudo-inputs (Sec. V-B).
     PseudoControl,
+}
+
+/// How the impedance part `D x̃̇ + K x̃` of the desired task forces (eq. 16) is applied.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Feedback {
+    /// Through the allocation, as part of `f_des` (eqs. 37, 44, 57): exact task dynamics
+    /// (eq. 18 with zero right side) while the contact estimate holds. When it does not — in
+    /// flight — the applied task force is `G (f_des − c)` with `G = T Sᵀ (A)⁺`; on SAFF
+    /// `G = m/m₂ > 0` (eq. 64), but on an articulated robot `G` can have negative eigenvalues
+    /// (a revolute ankle moves the sole opposite to the body), turning the feedback positive.
+    #[default]
+    TaskForce,
+    /// Joint torques `τ_fb = S Σ_k J_kᵀ (D_k x̃̇_k + K_k x̃_k)` added to an allocation of the
+    /// feedforward task forces `T τ_g + Λ ẍ_ref` evaluated at `v = 0`. For tasks whose
+    /// coordinates do not depend on the floating base (relative tasks, joint posture) this
+    /// feedback is passive in every contact state: with the stiffness potential, the robot's
+    /// internal energy can only decrease through `D` — in stance, in flight and at impact.
+    /// The estimated allocation then only carries gravity (a configuration-dependent, bounded
+    /// torque in flight, whose effect is the paper's offset `m₂ g / k_R` of eq. 64).
+    Passive,
 }
 
 #[derive(Debug, Error, PartialEq)]
@@ -78,6 +105,12 @@ pub struct TaskForceController {
     /// Inputs `u = [τ_j; w]` and the commanded joint torques `τ_j` (the first part of `u`).
     u: DVector<f64>,
     torques: DVector<f64>,
+    /// Passive feedback: `τ_fb` (actuated DoFs), one task's `D x̃̇ + K x̃`, `Jᵀ` of it (nv), and
+    /// the zero velocity at which the feedforward is evaluated.
+    feedback_torque: DVector<f64>,
+    feedback_k: Vec<DVector<f64>>,
+    generalized: DVector<f64>,
+    zero_velocity: Vec<f64>,
 }
 
 /// Weights, regularization and inequality constraints of the allocation.
@@ -95,6 +128,8 @@ pub struct AllocationSettings {
     pub torque_limits: Option<DVector<f64>>,
     /// Friction cones and centre-of-pressure rectangles on the estimated contact wrenches.
     pub contact: Option<ContactConstraints>,
+    /// How the task impedance reaches the joints.
+    pub feedback: Feedback,
 }
 
 impl AllocationSettings {
@@ -104,6 +139,7 @@ impl AllocationSettings {
             regularization: 0.0,
             torque_limits: None,
             contact: None,
+            feedback: Feedback::TaskForce,
         }
     }
 }
@@ -175,6 +211,7 @@ impl TaskForceController {
             cones: if constrained { contact_frames } else { 0 },
             bounds: settings.torque_limits.is_some(),
         };
+        let tasks_dims: Vec<usize> = tasks.iter().map(|(t, _)| t.dim()).collect();
         let mut qp_data = QpData::new(&shape);
         qp_data.regularization = settings.regularization;
         let mut row = 0;
@@ -206,6 +243,10 @@ impl TaskForceController {
             row_contact: DVector::zeros(nc),
             u: DVector::zeros(nu),
             torques: DVector::zeros(actuated.len()),
+            feedback_torque: DVector::zeros(nu),
+            feedback_k: tasks_dims.iter().map(|&n| DVector::zeros(n)).collect(),
+            generalized: DVector::zeros(model.nv),
+            zero_velocity: vec![0.0; model.nv],
             actuated,
         }
     }
@@ -233,6 +274,17 @@ impl TaskForceController {
         self.qp.stats()
     }
 
+    /// The last cycle's estimated task forces as affine functions of the inputs,
+    /// `f_est = A u + c`, stacked over tasks: `(A, c)`.
+    pub fn estimated_task_force_map(&self) -> (&DMatrix<f64>, &DVector<f64>) {
+        (&self.a, &self.c)
+    }
+
+    /// The last cycle's stacked desired task forces.
+    pub fn stacked_desired_task_forces(&self) -> &DVector<f64> {
+        &self.desired
+    }
+
     /// All inputs of the last cycle: `τ_j`, then the commanded contact wrenches (pseudo-control).
     pub fn inputs(&self) -> &DVector<f64> {
         &self.u
@@ -254,7 +306,10 @@ impl TaskForceController {
                 got: references.len(),
             });
         }
-        update_dynamics(model, data, q, v);
+        let passive = self.settings.feedback == Feedback::Passive;
+        // Passive feedback: the allocation sees the robot at rest (gravity only).
+        let dynamics_velocity = if passive { &self.zero_velocity[..] } else { v };
+        update_dynamics(model, data, q, dynamics_velocity);
         for (index, (contact, state)) in self
             .contacts
             .iter()
@@ -265,6 +320,7 @@ impl TaskForceController {
             update_task_dynamics(model, data, state)
                 .map_err(|source| ControlError::Contact { index, source })?;
         }
+        self.feedback_torque.fill(0.0);
         let mut row0 = 0;
         for (index, ((task, gains), state)) in
             self.tasks.iter().zip(&mut self.task_states).enumerate()
@@ -272,20 +328,49 @@ impl TaskForceController {
             task.update_kinematics(model, data, q, v, state);
             update_task_dynamics(model, data, state)
                 .map_err(|source| ControlError::Task { index, source })?;
-            desired_task_force(state, gains, &references[index], &mut self.desired_k[index]);
-            self.desired
-                .rows_mut(row0, task.dim())
-                .copy_from(&self.desired_k[index]);
+            let desired = &mut self.desired_k[index];
+            if passive {
+                feedforward_task_force(state, &references[index], desired);
+                let feedback = &mut self.feedback_k[index];
+                feedback_task_force(state, gains, &references[index], feedback);
+                state.jacobian.tr_mul_to(feedback, &mut self.generalized);
+                for (i, &dof) in self.actuated.iter().enumerate() {
+                    self.feedback_torque[i] += self.generalized[dof];
+                }
+            } else {
+                desired_task_force(state, gains, &references[index], desired);
+            }
+            self.desired.rows_mut(row0, task.dim()).copy_from(desired);
             row0 += task.dim();
         }
         self.assemble_allocation();
         if self.qp.shape().cones > 0 {
             self.assemble_contact_constraints(data);
         }
+        if passive {
+            self.shift_constraints_by_feedback();
+        }
         self.solve()?;
+        if passive {
+            self.u += &self.feedback_torque;
+        }
         let na = self.actuated.len();
         self.torques.copy_from(&self.u.rows(0, na));
         Ok(&self.torques)
+    }
+
+    /// The QP's variable is the allocated part `u − τ_fb`: the torque limits, written for the
+    /// total `u`, move by the feedback torque. Cones and CoP rows stay on the allocated part's
+    /// estimated wrench: constraining the feedback's share too would make the allocation a
+    /// second, non-passive feedback on the state in flight (where the estimate is wrong).
+    fn shift_constraints_by_feedback(&mut self) {
+        let d = &mut self.qp_data;
+        if let Some(limits) = &self.settings.torque_limits {
+            for i in 0..limits.len().min(d.upper.len()) {
+                d.upper[i] = limits[i] - self.feedback_torque[i];
+                d.lower[i] = -limits[i] - self.feedback_torque[i];
+            }
+        }
     }
 
     /// Fills `A` and `c` of `f_est = A u + c`, row by row of the stacked task forces.

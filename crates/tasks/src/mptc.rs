@@ -128,15 +128,46 @@ fn errors(state: &TaskState, reference: &TaskReference, r: usize) -> (f64, f64) 
 }
 
 /// Desired task force, eq. (16) (with the exact Coriolis compensation described above):
-/// `f_des = T h − Λ J̇ v + Λ ẍ_ref + D x̃̇ + K x̃`.
+/// `f_des = T h − Λ J̇ v + Λ ẍ_ref + D x̃̇ + K x̃`, the sum of [`feedforward_task_force`] and
+/// [`feedback_task_force`].
 pub fn desired_task_force(
     state: &TaskState,
     gains: &TaskGains,
     reference: &TaskReference,
     out: &mut DVector<f64>,
 ) {
+    feedforward_task_force(state, reference, out);
+    add_feedback_task_force(state, gains, reference, out);
+}
+
+/// The state-feedback-free part of eq. (16): `T h − Λ J̇ v + Λ ẍ_ref` (at `v = 0`, the gravity
+/// term `T τ_g` of eq. 16 plus the reference acceleration).
+pub fn feedforward_task_force(
+    state: &TaskState,
+    reference: &TaskReference,
+    out: &mut DVector<f64>,
+) {
     out.copy_from(&state.nonlinear_force);
     out.gemv(1.0, &state.inertia, &reference.xddot, 1.0);
+}
+
+/// The impedance part of eq. (16), `D x̃̇ + K x̃`, written into `out`.
+pub fn feedback_task_force(
+    state: &TaskState,
+    gains: &TaskGains,
+    reference: &TaskReference,
+    out: &mut DVector<f64>,
+) {
+    out.fill(0.0);
+    add_feedback_task_force(state, gains, reference, out);
+}
+
+fn add_feedback_task_force(
+    state: &TaskState,
+    gains: &TaskGains,
+    reference: &TaskReference,
+    out: &mut DVector<f64>,
+) {
     for r in 0..out.len() {
         let (e, edot) = errors(state, reference, r);
         out[r] += gains.damping[r] * edot + gains.stiffness[r] * e;

@@ -1,6 +1,8 @@
 //! Task coordinates: `x`, `J` and `J̇v` of the paper's tasks (Sec. IV), for any model.
 
-use nalgebra::{DMatrix, DVector, DVectorView, Dyn, Matrix, Matrix6xX, RawStorage, Vector3, U3};
+use nalgebra::{
+    DMatrix, DVector, DVectorView, Dyn, Matrix, Matrix6xX, RawStorage, Rotation3, Vector3, U3,
+};
 use saffron_multibody::{self as mb, Data, JointKind, Model};
 use thiserror::Error;
 
@@ -16,6 +18,12 @@ pub enum TaskKind {
     /// Relative frame-to-frame position `x = p_frame − p_base` (e.g. one foot relative to the
     /// other): like the relative CoM task, gravity-free on a free-floating robot.
     RelativeFramePosition { frame: usize, base: usize },
+    /// Orientation of `frame` relative to `base` (e.g. the trunk relative to a sole): the
+    /// rotation vector `x = log(R_frame R_baseᵀ)`, world axes, with the relative angular
+    /// velocity `ω_frame − ω_base` as `ẋ` (exact to first order in the rotation, which is
+    /// what a regulation task around a small relative rotation needs). Gravity-free like the
+    /// relative position tasks: a rotation of the whole robot leaves it unchanged.
+    RelativeOrientation { frame: usize, base: usize },
     /// Positions of one-DoF joints (a posture task).
     JointPosture { joints: Vec<usize> },
     /// The full 6D motion of frames, stacked `[linear; angular]` per frame (world-aligned, at
@@ -107,6 +115,15 @@ impl Task {
             base: Task::frame(model, base)?,
         };
         Task::cartesian(kind, axes)
+    }
+
+    /// Relative orientation of `frame` with respect to `base` (3 rows).
+    pub fn relative_orientation(model: &Model, frame: &str, base: &str) -> Result<Task, TaskError> {
+        let kind = TaskKind::RelativeOrientation {
+            frame: Task::frame(model, frame)?,
+            base: Task::frame(model, base)?,
+        };
+        Task::cartesian(kind, &[0, 1, 2])
     }
 
     /// Planned 6D contacts at the named frames (e.g. both soles), as one stacked task so
@@ -221,6 +238,13 @@ impl Task {
                 add_frame(self, model, data, *frame, state, 1.0);
                 add_frame(self, model, data, *base, state, -1.0);
             }
+            TaskKind::RelativeOrientation { frame, base } => {
+                add_frame_rotation(model, data, *frame, state, 1.0);
+                add_frame_rotation(model, data, *base, state, -1.0);
+                let relative = data.o_m_f[*frame].rotation * data.o_m_f[*base].rotation.transpose();
+                let axis_angle = Rotation3::from_matrix_unchecked(relative).scaled_axis();
+                state.x.copy_from(&axis_angle);
+            }
             TaskKind::FrameMotions { frames } => {
                 for (i, &frame) in frames.iter().enumerate() {
                     add_frame_motion(model, data, frame, 6 * i, state);
@@ -308,6 +332,24 @@ fn add_frame(
         bias,
         jacobian,
     );
+}
+
+/// Adds `sign ×` a frame's angular Jacobian (world axes) and angular bias acceleration.
+fn add_frame_rotation(model: &Model, data: &Data, frame: usize, state: &mut TaskState, sign: f64) {
+    let TaskState {
+        bias,
+        jacobian,
+        frame_jacobian,
+        ..
+    } = state;
+    mb::frame_jacobian(model, data, frame, frame_jacobian);
+    let a = mb::frame_bias_acceleration(model, data, frame);
+    for r in 0..3 {
+        bias[r] += sign * a[3 + r];
+        for c in 0..frame_jacobian.ncols() {
+            jacobian[(r, c)] += sign * frame_jacobian[(3 + r, c)];
+        }
+    }
 }
 
 /// Rows `row0 .. row0 + 6` of a stacked contact task: the frame's 6D Jacobian and bias.

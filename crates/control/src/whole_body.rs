@@ -1,0 +1,310 @@
+//! Whole-body controllers for floating-base robots standing on their feet (the paper's
+//! Sec. VI outlook, made concrete): relative CoM-to-foot (RCF) in 3D, and the absolute-CoM
+//! baseline of today's whole-body controllers, through the same torque-allocation QP.
+//!
+//! Tasks (first foot = the *stance foot* the relative tasks refer to):
+//!
+//! | controller | CoM | other feet | trunk | posture |
+//! |---|---|---|---|---|
+//! | [`WholeBodyKind::Rcf`] | CoM relative to the stance foot | position and orientation relative to the stance foot | orientation relative to the stance foot | joint angles, low weight |
+//! | [`WholeBodyKind::AbsoluteCom`] | absolute CoM | absolute positions of *every* foot | orientation relative to the stance foot | joint angles, low weight |
+//!
+//! Both keep the contact estimate of all feet (never switched) and use
+//! [`Feedback::Passive`]: the estimated allocation carries gravity, friction cones, CoP and
+//! torque limits; the impedance enters as `Jᵀ (D x̃̇ + K x̃)`. For RCF every task coordinate is
+//! independent of the floating base, so the closed loop is passive whether or not the feet
+//! touch the ground; the absolute CoM of a falling robot runs away from its reference and
+//! drags the posture with it (the paper's eqs. 53–55, in 3D).
+//!
+//! Gains are capped per task row by the free-floating task inertia `λ_i = 1/(J M⁻¹ Jᵀ)_ii` at
+//! the initial state (`K_i ≤ λ_i (0.3/dt)²`, `D_i ≤ λ_i/dt`): in flight a relative task moves
+//! only the light limb at its end, and a stiffness or damping that is fine for the whole
+//! robot in stance would make the sampled loop unstable there.
+
+use crate::task_force::{
+    actuated_dofs, effort_limits, Allocation, AllocationSettings, ContactConstraints, ControlError,
+    Feedback, TaskForceController,
+};
+use nalgebra::{DVector, Vector3};
+use saffron_multibody::{Data, Model};
+use saffron_tasks::{Task, TaskError, TaskGains, TaskReference};
+
+/// Which whole-body controller.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum WholeBodyKind {
+    /// Relative CoM-to-foot: every task relative to the stance foot.
+    Rcf,
+    /// Absolute CoM and absolute feet (TSID-style), same contact estimate and QP.
+    AbsoluteCom,
+}
+
+impl WholeBodyKind {
+    pub fn parse(name: &str) -> Option<WholeBodyKind> {
+        match name {
+            "rcf" => Some(WholeBodyKind::Rcf),
+            "absolute-com" => Some(WholeBodyKind::AbsoluteCom),
+            _ => None,
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            WholeBodyKind::Rcf => "rcf",
+            WholeBodyKind::AbsoluteCom => "absolute-com",
+        }
+    }
+}
+
+/// Desired impedances (before the sampling caps) and task weights.
+#[derive(Clone, Debug, PartialEq)]
+pub struct WholeBodyGains {
+    /// CoM stiffness, N/m (relative or absolute).
+    pub com_stiffness: f64,
+    /// CoM damping, N·s/m, horizontal and vertical.
+    pub com_damping: [f64; 2],
+    /// Foot position stiffness (N/m) and damping (N·s/m).
+    pub foot_stiffness: f64,
+    pub foot_damping: f64,
+    /// Orientation stiffness (N·m/rad) and damping (N·m·s/rad), trunk and feet.
+    pub orientation_stiffness: f64,
+    pub orientation_damping: f64,
+    /// Joint posture stiffness (N·m/rad); damping is critical for each joint's inertia.
+    pub posture_stiffness: f64,
+    /// Weight of the posture task in the allocation (the others weigh 1).
+    pub posture_weight: f64,
+}
+
+impl Default for WholeBodyGains {
+    fn default() -> Self {
+        WholeBodyGains {
+            com_stiffness: 20000.0,
+            com_damping: [800.0, 2000.0],
+            foot_stiffness: 20000.0,
+            foot_damping: 400.0,
+            orientation_stiffness: 2000.0,
+            orientation_damping: 100.0,
+            posture_stiffness: 200.0,
+            posture_weight: 1e-2,
+        }
+    }
+}
+
+/// The robot's feet and contacts.
+#[derive(Clone, Debug, PartialEq)]
+pub struct WholeBodyConfig {
+    /// Contact frames of the feet (soles); the first is the stance foot of relative tasks.
+    pub feet: Vec<String>,
+    /// The trunk frame (default: the root body's frame).
+    pub trunk: Option<String>,
+    /// Coulomb friction and the sole rectangle centred on each foot frame.
+    pub contact: ContactConstraints,
+    /// Control period, s (caps the gains, see the module documentation).
+    pub dt: f64,
+    pub gains: WholeBodyGains,
+}
+
+/// A whole-body controller with its references (the initial task values, plus a CoM offset).
+pub struct WholeBodyController {
+    pub kind: WholeBodyKind,
+    pub controller: TaskForceController,
+    initial: Vec<DVector<f64>>,
+    references: Vec<TaskReference>,
+}
+
+/// One task with its desired gains per row.
+struct Planned {
+    task: Task,
+    stiffness: Vec<f64>,
+    damping: Vec<f64>,
+    weight: f64,
+}
+
+fn planned(task: Task, stiffness: f64, damping: &[f64], weight: f64) -> Planned {
+    let n = task.dim();
+    let damping = (0..n).map(|i| damping[i.min(damping.len() - 1)]).collect();
+    Planned {
+        task,
+        stiffness: vec![stiffness; n],
+        damping,
+        weight,
+    }
+}
+
+/// `[horizontal, horizontal, vertical]` damping of a 3D CoM task.
+fn com_damping(gains: &WholeBodyGains) -> [f64; 3] {
+    [
+        gains.com_damping[0],
+        gains.com_damping[0],
+        gains.com_damping[1],
+    ]
+}
+
+fn plan(
+    model: &Model,
+    config: &WholeBodyConfig,
+    kind: WholeBodyKind,
+) -> Result<Vec<Planned>, TaskError> {
+    let g = &config.gains;
+    let stance = config.feet[0].as_str();
+    let trunk = match &config.trunk {
+        Some(name) => name.clone(),
+        None => model
+            .frames
+            .iter()
+            .find(|f| f.body == Some(0))
+            .map(|f| f.name.clone())
+            .ok_or_else(|| TaskError::UnknownFrame("root body".into()))?,
+    };
+    let xyz = [0, 1, 2];
+    let mut tasks = Vec::new();
+    match kind {
+        WholeBodyKind::Rcf => {
+            let com = Task::relative_com_to_frame(model, stance, &xyz)?;
+            tasks.push(planned(com, g.com_stiffness, &com_damping(g), 1.0));
+            for foot in &config.feet[1..] {
+                let position = Task::relative_frame_position(model, foot, stance, &xyz)?;
+                tasks.push(planned(position, g.foot_stiffness, &[g.foot_damping], 1.0));
+            }
+        }
+        WholeBodyKind::AbsoluteCom => {
+            let com = Task::center_of_mass(&xyz)?;
+            tasks.push(planned(com, g.com_stiffness, &com_damping(g), 1.0));
+            for foot in &config.feet {
+                let position = Task::frame_position(model, foot, &xyz)?;
+                tasks.push(planned(position, g.foot_stiffness, &[g.foot_damping], 1.0));
+            }
+        }
+    }
+    for foot in &config.feet[1..] {
+        let orientation = Task::relative_orientation(model, foot, stance)?;
+        tasks.push(planned(
+            orientation,
+            g.orientation_stiffness,
+            &[g.orientation_damping],
+            1.0,
+        ));
+    }
+    let trunk = Task::relative_orientation(model, &trunk, stance)?;
+    tasks.push(planned(
+        trunk,
+        g.orientation_stiffness,
+        &[g.orientation_damping],
+        1.0,
+    ));
+    let actuated = actuated_dofs(model);
+    let joints: Vec<&str> = model
+        .joints
+        .iter()
+        .filter(|j| actuated.contains(&j.idx_v))
+        .map(|j| j.name.as_str())
+        .collect();
+    let posture = Task::joint_posture(model, &joints)?;
+    // Posture damping is set per joint from its inertia below (critical damping).
+    tasks.push(planned(
+        posture,
+        g.posture_stiffness,
+        &[f64::INFINITY],
+        g.posture_weight,
+    ));
+    Ok(tasks)
+}
+
+impl WholeBodyController {
+    /// Builds the controller at the initial state `(q, v)`: the references are the task
+    /// values there, the gains are capped by the task inertias there.
+    pub fn new(
+        model: &Model,
+        data: &mut Data,
+        config: &WholeBodyConfig,
+        kind: WholeBodyKind,
+        q: &[f64],
+        v: &[f64],
+    ) -> Result<WholeBodyController, ControlError> {
+        if config.feet.is_empty() {
+            return Err(ControlError::Task {
+                index: 0,
+                source: TaskError::UnknownFrame("(no feet given)".into()),
+            });
+        }
+        let plans =
+            plan(model, config, kind).map_err(|source| ControlError::Task { index: 0, source })?;
+        let feet: Vec<&str> = config.feet.iter().map(String::as_str).collect();
+        let contacts = vec![Task::contact_frames(model, &feet)
+            .map_err(|source| ControlError::Contact { index: 0, source })?];
+        let weights = plans.iter().map(|p| p.weight).collect();
+        let tasks = plans
+            .iter()
+            .map(|p| {
+                let n = p.task.dim();
+                let gains = TaskGains::uniform(n, 0.0, 0.0);
+                (p.task.clone(), gains)
+            })
+            .collect();
+        let settings = AllocationSettings {
+            weights,
+            regularization: 1e-6,
+            torque_limits: Some(effort_limits(model)),
+            contact: Some(config.contact),
+            feedback: Feedback::Passive,
+        };
+        let mut controller = TaskForceController::with_settings(
+            model,
+            tasks,
+            contacts,
+            Allocation::ContactEstimate,
+            settings,
+        );
+        let zero: Vec<TaskReference> = plans
+            .iter()
+            .map(|p| TaskReference::constant(DVector::zeros(p.task.dim())))
+            .collect();
+        controller.compute(model, data, q, v, &zero)?;
+        let dt = config.dt;
+        let states = controller.task_states().to_vec();
+        for ((plan, (_, gains)), state) in plans.iter().zip(&mut controller.tasks).zip(&states) {
+            let inverse_inertia = &state.jacobian * &state.minv_jt;
+            for i in 0..plan.task.dim() {
+                let lambda = 1.0 / inverse_inertia[(i, i)];
+                let stiffness = plan.stiffness[i].min(lambda * (0.3 / dt).powi(2));
+                let critical = 2.0 * (stiffness * lambda).sqrt();
+                gains.stiffness[i] = stiffness;
+                let damping = if plan.damping[i].is_finite() {
+                    plan.damping[i]
+                } else {
+                    critical
+                };
+                gains.damping[i] = damping.min(lambda / dt);
+            }
+        }
+        let initial: Vec<DVector<f64>> = states.iter().map(|s| s.x.clone()).collect();
+        let references = initial
+            .iter()
+            .map(|x| TaskReference::constant(x.clone()))
+            .collect();
+        Ok(WholeBodyController {
+            kind,
+            controller,
+            initial,
+            references,
+        })
+    }
+
+    /// One control cycle; `com_offset` (with its first two derivatives) shifts the CoM
+    /// reference from its initial value. Returns the actuated joint torques.
+    pub fn compute(
+        &mut self,
+        model: &Model,
+        data: &mut Data,
+        q: &[f64],
+        v: &[f64],
+        com_offset: [Vector3<f64>; 3],
+    ) -> Result<&DVector<f64>, ControlError> {
+        let com = &mut self.references[0];
+        for axis in 0..3 {
+            com.x[axis] = self.initial[0][axis] + com_offset[0][axis];
+            com.xdot[axis] = com_offset[1][axis];
+            com.xddot[axis] = com_offset[2][axis];
+        }
+        self.controller.compute(model, data, q, v, &self.references)
+    }
+}

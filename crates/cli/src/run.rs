@@ -3,11 +3,13 @@
 //! Output files are written next to their target and renamed into place, so a failed run never
 //! leaves a half-written file. A simulation that stops early keeps what it computed up to then.
 
-use crate::plot::plot_saff;
+use crate::plot::{plot_saff, plot_whole_body};
 use crate::CliError;
 use clap::Args;
 use saffron_sim::saff_run::{run_saff, SaffRun};
 use saffron_sim::scenario::SaffScenario;
+use saffron_sim::whole_body_run::{run_whole_body, WholeBodyRow, WholeBodyRun};
+use saffron_sim::whole_body_scenario::{is_whole_body, WholeBodyScenario};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -43,11 +45,14 @@ fn write_atomically(
     result.map_err(|e| format!("{}: {e}", path.display()))
 }
 
-fn write_csv(run: &SaffRun, path: &Path) -> Result<(), String> {
+fn write_csv(
+    path: &Path,
+    write: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> std::io::Result<()>,
+) -> Result<(), String> {
     write_atomically(path, |tmp| {
         let file = std::fs::File::create(tmp).map_err(|e| e.to_string())?;
         let mut out = std::io::BufWriter::new(file);
-        run.write_csv(&mut out).map_err(|e| e.to_string())?;
+        write(&mut out).map_err(|e| e.to_string())?;
         std::io::Write::flush(&mut out).map_err(|e| e.to_string())
     })
 }
@@ -87,12 +92,16 @@ fn summary(scenario: &SaffScenario, run: &SaffRun) -> String {
 }
 
 pub fn run(args: &RunArgs) -> Result<String, CliError> {
+    let text = std::fs::read_to_string(&args.scenario).unwrap_or_default();
+    if is_whole_body(&text) {
+        return run_whole_body_scenario(args);
+    }
     let scenario =
         SaffScenario::load(&args.scenario).map_err(|e| CliError::Input(e.to_string()))?;
     let name = args.scenario.display().to_string();
     let run = run_saff(&scenario).map_err(|e| CliError::Input(format!("{name}: {e}")))?;
     if let Some(path) = &args.csv {
-        write_csv(&run, path).map_err(CliError::Failed)?;
+        write_csv(path, |out| run.write_csv(out)).map_err(CliError::Failed)?;
     }
     if let Some(path) = &args.plot {
         let title = format!("{} — {}", name, scenario.controller.name());
@@ -105,4 +114,76 @@ pub fn run(args: &RunArgs) -> Result<String, CliError> {
         ))),
         None => Ok(summary(&scenario, &run)),
     }
+}
+
+/// A whole-body scenario (one with a `[robot]` table) through rapier.
+fn run_whole_body_scenario(args: &RunArgs) -> Result<String, CliError> {
+    let scenario =
+        WholeBodyScenario::load(&args.scenario).map_err(|e| CliError::Input(e.to_string()))?;
+    let name = args.scenario.display().to_string();
+    let run = run_whole_body(&scenario).map_err(|e| CliError::Input(format!("{name}: {e}")))?;
+    if let Some(path) = &args.csv {
+        write_csv(path, |out| run.write_csv(out)).map_err(CliError::Failed)?;
+    }
+    if let Some(path) = &args.plot {
+        let title = format!("{} — {}", name, scenario.controller.name());
+        write_atomically(path, |tmp| plot_whole_body(&run, &title, tmp))
+            .map_err(CliError::Failed)?;
+    }
+    match &run.error {
+        Some(e) => Err(CliError::Failed(format!(
+            "{name}: simulation stopped at t = {} s: {e}",
+            run.rows.last().map_or(0.0, |r| r.t)
+        ))),
+        None => Ok(whole_body_summary(&scenario, &run)),
+    }
+}
+
+fn whole_body_summary(scenario: &WholeBodyScenario, run: &WholeBodyRun) -> String {
+    let mut text = String::new();
+    let _ = writeln!(
+        text,
+        "controller {}, {} steps of {} s",
+        scenario.controller.name(),
+        run.rows.len().saturating_sub(1),
+        scenario.dt
+    );
+    if let Some(t) = run.break_time {
+        let _ = writeln!(text, "ground breaks at {t} s");
+    }
+    if let Some(t) = run.landing {
+        let _ = writeln!(text, "landing at {t:.3} s");
+    }
+    let max = |f: fn(&WholeBodyRow) -> f64| run.rows.iter().map(f).fold(0.0, f64::max);
+    let _ = writeln!(
+        text,
+        "max relative CoM-to-foot error {:.4} m",
+        max(|r| r.rel_error)
+    );
+    let _ = writeln!(
+        text,
+        "max trunk tilt {:.2}°",
+        max(|r| r.base_roll.hypot(r.base_pitch).to_degrees())
+    );
+    let _ = writeln!(text, "max |τ|/limit {:.3}", max(|r| r.max_tau_ratio));
+    let (closed, clarabel, failed) = run.path_counts();
+    let _ = writeln!(
+        text,
+        "allocation: closed form {closed}, clarabel {clarabel}, failed {failed} cycles"
+    );
+    let mut cycles: Vec<f64> = run.rows.iter().map(|r| r.cycle_us).collect();
+    cycles.sort_by(f64::total_cmp);
+    if let Some(median) = cycles.get(cycles.len() / 2) {
+        let _ = writeln!(text, "controller cycle median {median:.1} µs");
+    }
+    if let Some(r) = run.rows.last() {
+        let _ = write!(
+            text,
+            "final: relative error {:.4} m, tilt {:.2}°, feet in contact {}",
+            r.rel_error,
+            r.base_roll.hypot(r.base_pitch).to_degrees(),
+            r.feet_in_contact
+        );
+    }
+    text
 }

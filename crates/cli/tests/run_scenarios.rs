@@ -225,3 +225,95 @@ fn diverging_simulation_keeps_the_csv_up_to_the_failure() {
         eprintln!("{simulator}: {stderr}");
     }
 }
+
+/// A whole-body scenario (issue 5) around the project's biped, with `extra` appended.
+fn whole_body(extra: &str, robot_extra: &str) -> String {
+    format!(
+        r#"
+model = "{}"
+root = "free-flyer"
+simulator = "rapier"
+duration = 0.05
+[robot]
+feet = ["left_sole", "right_sole"]
+sole = {{ length = 0.20, width = 0.12 }}
+{robot_extra}
+[controller]
+kind = "rcf"
+{extra}
+"#,
+        repo("models/biped.urdf")
+    )
+}
+
+#[test]
+fn bad_whole_body_scenarios_are_rejected_with_one_line_and_no_output() {
+    assert_rejected("wb_unknown_key", &whole_body("", "shoe = 3"), &["shoe"]);
+    assert_rejected(
+        "wb_unknown_kind",
+        &whole_body("", "").replace("\"rcf\"", "\"tsid\""),
+        &["kind", "tsid"],
+    );
+    assert_rejected(
+        "wb_unknown_foot",
+        &whole_body("", "").replace("right_sole", "right_shoe"),
+        &["feet", "right_shoe"],
+    );
+    assert_rejected(
+        "wb_unknown_joint",
+        &whole_body("", "[robot.initial_posture]\nleft_elbow_bend = 0.3"),
+        &["initial_posture", "left_elbow_bend"],
+    );
+    assert_rejected(
+        "wb_negative_gain",
+        &whole_body("com_stiffness = -1.0", ""),
+        &["com_stiffness"],
+    );
+}
+
+#[test]
+fn shipped_whole_body_scenario_writes_the_issue_columns_and_a_plot() {
+    let dir = out_dir("biped_sine");
+    let (csv, svg) = (dir.join("sine.csv"), dir.join("sine.svg"));
+    let out = saffron(&[
+        "run",
+        &repo("scenarios/biped_sine.toml"),
+        "--csv",
+        csv.to_str().unwrap(),
+        "--plot",
+        svg.to_str().unwrap(),
+    ]);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let header = text.lines().next().unwrap();
+    for column in [
+        "t",
+        "com_x",
+        "com_y",
+        "com_z",
+        "base_roll",
+        "base_pitch",
+        "rel_error",
+        "max_tau_ratio",
+        "feet_in_contact",
+        "qp_status",
+        "cycle_us",
+    ] {
+        assert!(
+            header.split(',').any(|c| c == column),
+            "column {column}: {header}"
+        );
+    }
+    assert_eq!(text.lines().count(), 4002, "header + 4001 rows");
+    assert!(
+        text.lines().skip(1).all(|l| l.contains(",ok,")),
+        "qp ok on firm ground"
+    );
+    let svg = std::fs::read_to_string(&svg).unwrap();
+    assert!(svg.contains("Relative CoM-to-stance-foot error"));
+}

@@ -274,17 +274,6 @@ impl TaskForceController {
         self.qp.stats()
     }
 
-    /// The last cycle's estimated task forces as affine functions of the inputs,
-    /// `f_est = A u + c`, stacked over tasks: `(A, c)`.
-    pub fn estimated_task_force_map(&self) -> (&DMatrix<f64>, &DVector<f64>) {
-        (&self.a, &self.c)
-    }
-
-    /// The last cycle's stacked desired task forces.
-    pub fn stacked_desired_task_forces(&self) -> &DVector<f64> {
-        &self.desired
-    }
-
     /// All inputs of the last cycle: `τ_j`, then the commanded contact wrenches (pseudo-control).
     pub fn inputs(&self) -> &DVector<f64> {
         &self.u

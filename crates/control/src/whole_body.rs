@@ -68,8 +68,10 @@ pub struct WholeBodyGains {
     /// Orientation stiffness (N·m/rad) and damping (N·m·s/rad), trunk and feet.
     pub orientation_stiffness: f64,
     pub orientation_damping: f64,
-    /// Joint posture stiffness (N·m/rad); damping is critical for each joint's inertia.
+    /// Joint posture stiffness (N·m/rad) and damping (N·m·s/rad), the same on every joint
+    /// before the caps.
     pub posture_stiffness: f64,
+    pub posture_damping: f64,
     /// Weight of the posture task in the allocation (the others weigh 1).
     pub posture_weight: f64,
 }
@@ -77,13 +79,14 @@ pub struct WholeBodyGains {
 impl Default for WholeBodyGains {
     fn default() -> Self {
         WholeBodyGains {
-            com_stiffness: 20000.0,
+            com_stiffness: 5000.0,
             com_damping: [800.0, 2000.0],
             foot_stiffness: 20000.0,
             foot_damping: 400.0,
             orientation_stiffness: 2000.0,
             orientation_damping: 100.0,
             posture_stiffness: 200.0,
+            posture_damping: 20.0,
             posture_weight: 1e-2,
         }
     }
@@ -199,11 +202,10 @@ fn plan(
         .map(|j| j.name.as_str())
         .collect();
     let posture = Task::joint_posture(model, &joints)?;
-    // Posture damping is set per joint from its inertia below (critical damping).
     tasks.push(planned(
         posture,
         g.posture_stiffness,
-        &[f64::INFINITY],
+        &[g.posture_damping],
         g.posture_weight,
     ));
     Ok(tasks)
@@ -266,14 +268,8 @@ impl WholeBodyController {
             for i in 0..plan.task.dim() {
                 let lambda = 1.0 / inverse_inertia[(i, i)];
                 let stiffness = plan.stiffness[i].min(lambda * (0.3 / dt).powi(2));
-                let critical = 2.0 * (stiffness * lambda).sqrt();
                 gains.stiffness[i] = stiffness;
-                let damping = if plan.damping[i].is_finite() {
-                    plan.damping[i]
-                } else {
-                    critical
-                };
-                gains.damping[i] = damping.min(lambda / dt);
+                gains.damping[i] = plan.damping[i].min(lambda / dt);
             }
         }
         let initial: Vec<DVector<f64>> = states.iter().map(|s| s.x.clone()).collect();
@@ -300,11 +296,11 @@ impl WholeBodyController {
         com_offset: [Vector3<f64>; 3],
     ) -> Result<&DVector<f64>, ControlError> {
         let com = &mut self.references[0];
-        for axis in 0..3 {
-            com.x[axis] = self.initial[0][axis] + com_offset[0][axis];
-            com.xdot[axis] = com_offset[1][axis];
-            com.xddot[axis] = com_offset[2][axis];
-        }
+        let [offset, rate, acceleration] = com_offset;
+        com.x.copy_from(&self.initial[0]);
+        com.x += offset;
+        com.xdot.copy_from(&rate);
+        com.xddot.copy_from(&acceleration);
         self.controller.compute(model, data, q, v, &self.references)
     }
 }

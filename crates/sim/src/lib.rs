@@ -14,6 +14,8 @@ pub mod rapier;
 pub mod saff;
 pub mod saff_run;
 pub mod scenario;
+pub mod whole_body_run;
+pub mod whole_body_scenario;
 
 pub use saff::{
     contact_force, ExactSaffSim, Ground, SaffParams, SaffState, SimError, StepRecord, DEFAULT_DT,

@@ -208,6 +208,26 @@ fn line_of(text: &str, offset: usize) -> usize {
     text[..offset.min(text.len())].matches('\n').count() + 1
 }
 
+/// A TOML parse error as one line naming the file, the line and its text.
+pub(crate) fn toml_error(text: &str, path: &Path, e: &toml::de::Error) -> ScenarioError {
+    let line = e.span().map(|s| {
+        let n = line_of(text, s.start);
+        match text
+            .lines()
+            .nth(n - 1)
+            .map(str::trim)
+            .filter(|l| !l.is_empty())
+        {
+            Some(source) => format!("line {n} `{source}`: "),
+            None => format!("line {n}: "),
+        }
+    });
+    ScenarioError {
+        path: path.into(),
+        message: format!("{}{}", line.unwrap_or_default(), e.message().trim()),
+    }
+}
+
 impl SaffScenario {
     /// Reads and validates a scenario file.
     pub fn load(path: &Path) -> Result<SaffScenario, ScenarioError> {
@@ -220,25 +240,7 @@ impl SaffScenario {
 
     /// Parses scenario text; `path` names it in errors and anchors a relative URDF path.
     pub fn parse(text: &str, path: &Path) -> Result<SaffScenario, ScenarioError> {
-        let file: ScenarioFile = toml::from_str(text).map_err(|e| {
-            let line = e.span().map(|s| {
-                let n = line_of(text, s.start);
-                match text
-                    .lines()
-                    .nth(n - 1)
-                    .map(str::trim)
-                    .filter(|l| !l.is_empty())
-                {
-                    Some(source) => format!("line {n} `{source}`: "),
-                    None => format!("line {n}: "),
-                }
-            });
-            let line = line.unwrap_or_default();
-            ScenarioError {
-                path: path.into(),
-                message: format!("{line}{}", e.message().trim()),
-            }
-        })?;
+        let file: ScenarioFile = toml::from_str(text).map_err(|e| toml_error(text, path, &e))?;
         let err = |message: String| ScenarioError {
             path: path.into(),
             message,

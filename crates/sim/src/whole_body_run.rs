@@ -1,0 +1,359 @@
+//! Running a whole-body scenario: the robot placed with its soles level on the ground, the
+//! whole-body controller in the loop of rapier, one row per step from t = 0.
+
+use crate::rapier::{
+    collision_shapes_from_urdf, ContactShape, GroundSpec, RapierOptions, RapierSim,
+};
+use crate::saff_run::RunError;
+use crate::whole_body_scenario::WholeBodyScenario;
+use nalgebra::{DVector, Matrix3, UnitQuaternion, Vector3};
+use saffron_control::task_force::actuated_dofs;
+use saffron_control::whole_body::{WholeBodyConfig, WholeBodyController};
+use saffron_control::{effort_limits, ContactConstraints};
+use saffron_multibody::{self as mb, load_urdf, Data, Model, Root};
+use saffron_qp::QpStatus;
+use std::f64::consts::TAU;
+use std::io::Write;
+use std::time::Instant;
+
+/// The CSV header of a whole-body run.
+pub const CSV_HEADER: &str = "t,com_x,com_y,com_z,base_roll,base_pitch,rel_error,max_tau_ratio,feet_in_contact,qp_status,qp_path,cycle_us";
+
+/// Which path the allocation took in one cycle.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum QpPath {
+    /// The closed-form optimum satisfied every constraint (exact).
+    ClosedForm,
+    /// Clarabel solved the constrained QP.
+    Clarabel,
+    /// No solution; the documented fallback was applied.
+    Failed,
+}
+
+impl QpPath {
+    fn of(status: &QpStatus) -> QpPath {
+        match status {
+            QpStatus::Unconstrained => QpPath::ClosedForm,
+            QpStatus::Solved { .. } => QpPath::Clarabel,
+            QpStatus::Failed { .. } => QpPath::Failed,
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            QpPath::ClosedForm => "closed-form",
+            QpPath::Clarabel => "clarabel",
+            QpPath::Failed => "failed",
+        }
+    }
+}
+
+/// One row of the CSV.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WholeBodyRow {
+    pub t: f64,
+    pub com: Vector3<f64>,
+    pub base_roll: f64,
+    pub base_pitch: f64,
+    /// `‖(p_com − p_stance) − (its initial value + the CoM reference offset)‖`, m.
+    pub rel_error: f64,
+    /// `max_i |τ_i| / limit_i`.
+    pub max_tau_ratio: f64,
+    pub feet_in_contact: usize,
+    pub qp_path: QpPath,
+    /// Controller compute time of this step, µs.
+    pub cycle_us: f64,
+}
+
+/// The rows of a run and its events.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct WholeBodyRun {
+    pub rows: Vec<WholeBodyRow>,
+    pub break_time: Option<f64>,
+    /// First step with a foot on the ground after the robot was airborne after the break.
+    pub landing: Option<f64>,
+    /// Set when the run stopped early; `rows` hold everything up to then.
+    pub error: Option<String>,
+}
+
+impl WholeBodyRun {
+    pub fn write_csv(&self, out: &mut impl Write) -> std::io::Result<()> {
+        writeln!(out, "{CSV_HEADER}")?;
+        for r in &self.rows {
+            let status = if r.qp_path == QpPath::Failed {
+                "failed"
+            } else {
+                "ok"
+            };
+            writeln!(
+                out,
+                "{},{},{},{},{},{},{},{},{},{status},{},{:.2}",
+                r.t,
+                r.com.x,
+                r.com.y,
+                r.com.z,
+                r.base_roll,
+                r.base_pitch,
+                r.rel_error,
+                r.max_tau_ratio,
+                r.feet_in_contact,
+                r.qp_path.name(),
+                r.cycle_us
+            )?;
+        }
+        Ok(())
+    }
+
+    /// How many cycles took each allocation path: (closed form, clarabel, failed).
+    pub fn path_counts(&self) -> (usize, usize, usize) {
+        let count = |p| self.rows.iter().filter(|r| r.qp_path == p).count();
+        (
+            count(QpPath::ClosedForm),
+            count(QpPath::Clarabel),
+            count(QpPath::Failed),
+        )
+    }
+}
+
+/// Thickness of the sole boxes given to rapier (their bottom face is the foot frame).
+const SOLE_THICKNESS: f64 = 0.02;
+
+/// The model, its initial state (soles level on z = 0, perturbations applied) and the rapier
+/// contact shapes of a scenario.
+pub struct Setup {
+    pub model: Model,
+    pub q: DVector<f64>,
+    pub v: DVector<f64>,
+    pub shapes: Vec<ContactShape>,
+    pub feet: Vec<usize>,
+}
+
+fn joint_index(model: &Model, name: &str) -> Option<usize> {
+    model
+        .joint_id(name)
+        .or_else(|| model.joint_id(&format!("{name}_joint")))
+}
+
+pub fn setup(scenario: &WholeBodyScenario) -> Result<Setup, RunError> {
+    let path = &scenario.model;
+    let model = load_urdf(path, Root::FreeFlyer).map_err(|e| RunError::Model(e.to_string()))?;
+    let name = path.display();
+    let feet = scenario
+        .feet
+        .iter()
+        .map(|f| {
+            model.frame_id(f).ok_or_else(|| {
+                RunError::Model(format!("{name}: [robot] feet: no link named '{f}'"))
+            })
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut q = model.neutral();
+    let postures = [
+        ("robot.initial_posture", &scenario.initial_posture),
+        (
+            "perturbation.joint_offsets",
+            &scenario.perturbation.joint_offsets,
+        ),
+    ];
+    for (table, map) in postures {
+        for (joint, angle) in map {
+            let j = joint_index(&model, joint)
+                .filter(|&j| model.joints[j].nq() == 1)
+                .ok_or_else(|| {
+                    RunError::Model(format!("{name}: [{table}] {joint}: no such one-DoF joint"))
+                })?;
+            q[model.joints[j].idx_q] += angle;
+        }
+    }
+    place_soles_on_ground(&model, &mut q, feet[0]);
+    for axis in 0..3 {
+        q[axis] += scenario.perturbation.base_offset[axis];
+    }
+    let mut v = DVector::zeros(model.nv);
+    // The free-flyer's linear velocity is in the base frame.
+    let rotation = base_rotation(&q);
+    let push = rotation.inverse() * Vector3::from(scenario.perturbation.base_velocity);
+    v.fixed_rows_mut::<3>(0).copy_from(&push);
+    let (urdf_shapes, _) = collision_shapes_from_urdf(path, &model)?;
+    let foot_bodies: Vec<Option<usize>> = feet.iter().map(|&f| model.frames[f].body).collect();
+    let mut shapes: Vec<ContactShape> = urdf_shapes
+        .into_iter()
+        .filter(|s| !foot_bodies.contains(&s.body))
+        .collect();
+    for &f in &feet {
+        let frame = &model.frames[f];
+        let Some(body) = frame.body else { continue };
+        let centre = frame.placement.rotation * Vector3::new(0.0, 0.0, SOLE_THICKNESS / 2.0)
+            + frame.placement.translation;
+        let half = Vector3::new(
+            scenario.sole.length / 2.0,
+            scenario.sole.width / 2.0,
+            SOLE_THICKNESS / 2.0,
+        );
+        let mut shape = ContactShape::aligned_box(body, centre, half);
+        shape.placement.rotation = frame.placement.rotation;
+        shapes.push(shape);
+    }
+    Ok(Setup {
+        model,
+        q,
+        v,
+        shapes,
+        feet,
+    })
+}
+
+fn base_rotation(q: &DVector<f64>) -> UnitQuaternion<f64> {
+    UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q[6], q[3], q[4], q[5]))
+}
+
+/// Rotates the base so that the stance foot is level (its frame world-aligned) and lowers it
+/// so that the lowest foot frame is at z = 0.
+fn place_soles_on_ground(model: &Model, q: &mut DVector<f64>, stance: usize) {
+    let mut data = Data::new(model);
+    mb::forward_kinematics_positions(model, &mut data, q.as_slice());
+    mb::update_frame_placements(model, &mut data);
+    let foot: Matrix3<f64> = data.o_m_f[stance].rotation;
+    let correction = UnitQuaternion::from_matrix(&foot.transpose());
+    let base = correction * base_rotation(q);
+    let p = correction * Vector3::new(q[0], q[1], q[2]);
+    q[0] = p.x;
+    q[1] = p.y;
+    q[2] = p.z;
+    q[3] = base.i;
+    q[4] = base.j;
+    q[5] = base.k;
+    q[6] = base.w;
+    mb::forward_kinematics_positions(model, &mut data, q.as_slice());
+    mb::update_frame_placements(model, &mut data);
+    let lowest = model
+        .frames
+        .iter()
+        .enumerate()
+        .filter(|(_, f)| f.body.is_some())
+        .map(|(i, _)| data.o_m_f[i].translation.z)
+        .fold(f64::INFINITY, f64::min);
+    let stance_z = data.o_m_f[stance].translation.z;
+    q[2] -= stance_z.min(lowest);
+}
+
+/// `(offset, rate, acceleration)` of the CoM reference at `t`.
+fn com_offset(scenario: &WholeBodyScenario, t: f64) -> [Vector3<f64>; 3] {
+    let mut out = [Vector3::zeros(); 3];
+    if let Some(s) = scenario.com_sine {
+        let w = TAU * s.frequency;
+        out[0][s.axis] = s.amplitude * (w * t).sin();
+        out[1][s.axis] = s.amplitude * w * (w * t).cos();
+        out[2][s.axis] = -s.amplitude * w * w * (w * t).sin();
+    }
+    out
+}
+
+/// Runs a whole-body scenario in rapier. Errors before the first step (model, setup) are
+/// returned; a failure during the run stops it and is kept in [`WholeBodyRun::error`].
+pub fn run_whole_body(scenario: &WholeBodyScenario) -> Result<WholeBodyRun, RunError> {
+    let Setup {
+        model,
+        q,
+        v,
+        shapes,
+        feet,
+    } = setup(scenario)?;
+    let options = RapierOptions {
+        dt: scenario.dt,
+        friction: scenario.friction,
+        ground: Some(GroundSpec {
+            breaks_at: scenario.ground.map(|g| g.0),
+            drop: scenario.ground.map_or(0.0, |g| g.1),
+        }),
+        contact_shapes: shapes,
+        ..RapierOptions::default()
+    };
+    let mut sim = RapierSim::new(&model, &options)?;
+    sim.set_state(q.as_slice(), v.as_slice())?;
+    let mut data = Data::new(&model);
+    let config = WholeBodyConfig {
+        feet: scenario.feet.clone(),
+        trunk: scenario.trunk.clone(),
+        contact: ContactConstraints {
+            friction: scenario.friction,
+            half_length: scenario.sole.length / 2.0,
+            half_width: scenario.sole.width / 2.0,
+        },
+        dt: scenario.dt,
+        gains: scenario.gains.clone(),
+    };
+    let mut controller = WholeBodyController::new(
+        &model,
+        &mut data,
+        &config,
+        scenario.controller,
+        q.as_slice(),
+        v.as_slice(),
+    )
+    .map_err(|e| RunError::Controller(e.to_string()))?;
+    let initial_relative = data.com - data.o_m_f[feet[0]].translation;
+    let foot_bodies: Vec<usize> = feet.iter().filter_map(|&f| model.frames[f].body).collect();
+    let actuated = actuated_dofs(&model);
+    let limits = effort_limits(&model);
+    let mut tau_full = vec![0.0; model.nv];
+    let mut torques = DVector::zeros(actuated.len());
+    let mut run = WholeBodyRun {
+        break_time: scenario.ground.map(|g| g.0),
+        ..WholeBodyRun::default()
+    };
+    let steps = (scenario.duration / scenario.dt).round() as usize;
+    let mut airborne = false;
+    for _ in 0..=steps {
+        let t = sim.time();
+        let (q, v) = sim.state();
+        let offset = com_offset(scenario, t);
+        let start = Instant::now();
+        let result = controller.compute(&model, &mut data, q.as_slice(), v.as_slice(), offset);
+        let cycle_us = start.elapsed().as_secs_f64() * 1e6;
+        match result {
+            Ok(tau) => torques.copy_from(tau),
+            Err(e) => {
+                run.error = Some(format!("controller at t = {t} s: {e}"));
+                break;
+            }
+        }
+        let tau = &torques;
+        let (roll, pitch, _) = base_rotation(q).euler_angles();
+        let relative = data.com - data.o_m_f[feet[0]].translation;
+        let feet_in_contact = sim
+            .contacts()
+            .iter()
+            .filter(|c| c.in_contact && foot_bodies.contains(&c.body))
+            .count();
+        let after_break = run.break_time.is_some_and(|tb| t > tb);
+        airborne |= after_break && feet_in_contact == 0;
+        if airborne && run.landing.is_none() && feet_in_contact > 0 {
+            run.landing = Some(t);
+        }
+        run.rows.push(WholeBodyRow {
+            t,
+            com: data.com,
+            base_roll: roll,
+            base_pitch: pitch,
+            rel_error: (relative - initial_relative - offset[0]).norm(),
+            max_tau_ratio: tau
+                .iter()
+                .zip(limits.iter())
+                .map(|(t, l)| t.abs() / l)
+                .fold(0.0, f64::max),
+            feet_in_contact,
+            qp_path: QpPath::of(controller.controller.status()),
+            cycle_us,
+        });
+        for (i, &dof) in actuated.iter().enumerate() {
+            tau_full[dof] = tau[i];
+        }
+        let stepped = sim.apply_joint_torques(&tau_full).and_then(|()| sim.step());
+        if let Err(e) = stepped {
+            run.error = Some(e.to_string());
+            break;
+        }
+    }
+    Ok(run)
+}

@@ -1,0 +1,391 @@
+//! Whole-body scenario files (TOML): any floating-base URDF standing on its feet in rapier,
+//! under whole-body RCF or the absolute-CoM baseline. A file with a `[robot]` table is one of
+//! these; unknown keys are rejected and every error names the file and the key.
+//!
+//! ```toml
+//! model = "../models/biped.urdf"        # relative to this file
+//! root = "free-flyer"
+//! simulator = "rapier"
+//! duration = 4.0
+//! dt = 0.001
+//! [robot]
+//! feet = ["left_sole", "right_sole"]     # contact frames; the first is the stance foot
+//! sole = { length = 0.20, width = 0.12 } # rectangle centred on each foot frame
+//! friction = 0.8
+//! trunk = "pelvis"                       # default: the root link
+//! [robot.initial_posture]                # joint name (or name without "_joint") = angle
+//! left_knee = 0.6
+//! [controller]
+//! kind = "rcf"                           # or "absolute-com"
+//! com_stiffness = 20000.0                # optional gains, see WholeBodyGains
+//! [reference]
+//! com_sine = { axis = "y", amplitude = 0.03, frequency = 0.5 }
+//! [ground]
+//! breaks_at = 1.0
+//! drop = 0.3
+//! [perturbation]                         # optional, initial state
+//! base_offset = [0.0, 0.0, 0.0]          # m, added to the base position (z: lift)
+//! base_velocity = [0.0, 0.0, 0.0]        # m/s, a push
+//! joint_offsets = { left_knee = 0.05 }   # rad, added to the posture
+//! ```
+
+use crate::scenario::ScenarioError;
+use saffron_control::whole_body::{WholeBodyGains, WholeBodyKind};
+use serde::Deserialize;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct File {
+    model: String,
+    #[serde(default = "free_flyer")]
+    root: String,
+    #[serde(default = "rapier")]
+    simulator: String,
+    duration: f64,
+    #[serde(default = "default_dt")]
+    dt: f64,
+    robot: RobotTable,
+    controller: ControllerTable,
+    reference: Option<ReferenceTable>,
+    ground: Option<GroundTable>,
+    perturbation: Option<PerturbationTable>,
+}
+
+fn free_flyer() -> String {
+    "free-flyer".into()
+}
+
+fn rapier() -> String {
+    "rapier".into()
+}
+
+fn default_dt() -> f64 {
+    0.001
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RobotTable {
+    feet: Vec<String>,
+    sole: Sole,
+    #[serde(default = "default_friction")]
+    friction: f64,
+    trunk: Option<String>,
+    #[serde(default)]
+    initial_posture: BTreeMap<String, f64>,
+}
+
+fn default_friction() -> f64 {
+    0.8
+}
+
+/// The sole rectangle centred on each foot frame, in its x (length) and y (width) axes.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Sole {
+    pub length: f64,
+    pub width: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ControllerTable {
+    kind: String,
+    com_stiffness: Option<f64>,
+    com_damping_horizontal: Option<f64>,
+    com_damping_vertical: Option<f64>,
+    foot_stiffness: Option<f64>,
+    foot_damping: Option<f64>,
+    orientation_stiffness: Option<f64>,
+    orientation_damping: Option<f64>,
+    posture_stiffness: Option<f64>,
+    posture_damping: Option<f64>,
+    posture_weight: Option<f64>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ReferenceTable {
+    com_sine: Option<ComSine>,
+}
+
+/// A sinusoidal CoM reference offset `amplitude · sin(2π frequency t)` along a world axis.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ComSine {
+    pub axis: usize,
+    pub amplitude: f64,
+    pub frequency: f64,
+}
+
+impl<'de> Deserialize<'de> for ComSine {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        #[derive(Deserialize)]
+        #[serde(deny_unknown_fields)]
+        struct Raw {
+            axis: String,
+            amplitude: f64,
+            frequency: f64,
+        }
+        let raw = Raw::deserialize(d)?;
+        let axis = match raw.axis.as_str() {
+            "x" => 0,
+            "y" => 1,
+            "z" => 2,
+            other => {
+                return Err(serde::de::Error::custom(format!(
+                    "axis = \"{other}\" is not one of \"x\", \"y\", \"z\""
+                )))
+            }
+        };
+        Ok(ComSine {
+            axis,
+            amplitude: raw.amplitude,
+            frequency: raw.frequency,
+        })
+    }
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct GroundTable {
+    breaks_at: Option<f64>,
+    drop: Option<f64>,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PerturbationTable {
+    #[serde(default)]
+    base_offset: [f64; 3],
+    #[serde(default)]
+    base_velocity: [f64; 3],
+    #[serde(default)]
+    joint_offsets: BTreeMap<String, f64>,
+}
+
+/// Initial-state perturbations (the robustness benchmark draws them at random).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Perturbation {
+    pub base_offset: [f64; 3],
+    pub base_velocity: [f64; 3],
+    /// Joint name (as written) → offset, rad.
+    pub joint_offsets: BTreeMap<String, f64>,
+}
+
+/// A validated whole-body scenario.
+#[derive(Clone, Debug, PartialEq)]
+pub struct WholeBodyScenario {
+    pub model: PathBuf,
+    pub duration: f64,
+    pub dt: f64,
+    pub feet: Vec<String>,
+    pub sole: Sole,
+    pub friction: f64,
+    pub trunk: Option<String>,
+    /// Joint name (as written in the file) → angle, rad.
+    pub initial_posture: BTreeMap<String, f64>,
+    pub controller: WholeBodyKind,
+    pub gains: WholeBodyGains,
+    pub com_sine: Option<ComSine>,
+    /// `(breaks_at, drop)`, or firm ground.
+    pub ground: Option<(f64, f64)>,
+    pub perturbation: Perturbation,
+}
+
+/// Whether a scenario text is a whole-body one (it has a `[robot]` table).
+pub fn is_whole_body(text: &str) -> bool {
+    text.parse::<toml::Table>()
+        .map(|t| t.contains_key("robot"))
+        .unwrap_or(false)
+}
+
+impl WholeBodyScenario {
+    pub fn load(path: &Path) -> Result<WholeBodyScenario, ScenarioError> {
+        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError {
+            path: path.into(),
+            message: format!("cannot read file: {e}"),
+        })?;
+        WholeBodyScenario::parse(&text, path)
+    }
+
+    pub fn parse(text: &str, path: &Path) -> Result<WholeBodyScenario, ScenarioError> {
+        let file: File =
+            toml::from_str(text).map_err(|e| crate::scenario::toml_error(text, path, &e))?;
+        let err = |message: String| ScenarioError {
+            path: path.into(),
+            message,
+        };
+        let positive = |key: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(v)
+            } else {
+                Err(err(format!("{key} = {v} must be a positive number")))
+            }
+        };
+        let model = path.parent().unwrap_or(Path::new(".")).join(&file.model);
+        if !model.is_file() {
+            return Err(err(format!(
+                "model = \"{}\": no such URDF file ({})",
+                file.model,
+                model.display()
+            )));
+        }
+        if file.root != "free-flyer" {
+            return Err(err(format!(
+                "root = \"{}\": whole-body scenarios need \"free-flyer\"",
+                file.root
+            )));
+        }
+        if file.simulator != "rapier" {
+            return Err(err(format!(
+                "simulator = \"{}\": whole-body scenarios run in \"rapier\"",
+                file.simulator
+            )));
+        }
+        let dt = positive("dt", file.dt)?;
+        let duration = positive("duration", file.duration)?;
+        if dt > duration {
+            return Err(err(format!(
+                "dt = {dt} is longer than duration = {duration}"
+            )));
+        }
+        if file.robot.feet.is_empty() {
+            return Err(err("[robot] feet must name at least one foot frame".into()));
+        }
+        let sole = Sole {
+            length: positive("[robot] sole.length", file.robot.sole.length)?,
+            width: positive("[robot] sole.width", file.robot.sole.width)?,
+        };
+        let finite_map = |table: &str, map: &BTreeMap<String, f64>| {
+            for (name, value) in map {
+                if !value.is_finite() {
+                    return Err(err(format!("[{table}] {name} = {value} must be finite")));
+                }
+            }
+            Ok(())
+        };
+        finite_map("robot.initial_posture", &file.robot.initial_posture)?;
+        let controller = WholeBodyKind::parse(&file.controller.kind).ok_or_else(|| {
+            err(format!(
+                "[controller] kind = \"{}\" is not one of \"rcf\", \"absolute-com\"",
+                file.controller.kind
+            ))
+        })?;
+        let gains = gains(&file.controller, &positive)?;
+        let com_sine = match file.reference.and_then(|r| r.com_sine) {
+            Some(s) if s.amplitude.is_finite() && s.frequency.is_finite() => Some(s),
+            Some(_) => {
+                return Err(err(
+                    "[reference] com_sine amplitude and frequency must be finite".into(),
+                ))
+            }
+            None => None,
+        };
+        let ground = match file.ground {
+            Some(GroundTable {
+                breaks_at: Some(at),
+                drop: Some(drop),
+            }) => {
+                if !at.is_finite() || !drop.is_finite() || drop < 0.0 {
+                    return Err(err(format!(
+                        "[ground] breaks_at = {at}, drop = {drop}: finite, drop ≥ 0"
+                    )));
+                }
+                Some((at, drop))
+            }
+            Some(GroundTable {
+                breaks_at: None,
+                drop: None,
+            })
+            | None => None,
+            Some(_) => return Err(err("[ground] breaks_at and drop go together".into())),
+        };
+        let p = file.perturbation.unwrap_or_default();
+        finite_map("perturbation.joint_offsets", &p.joint_offsets)?;
+        if p.base_offset
+            .iter()
+            .chain(&p.base_velocity)
+            .any(|x| !x.is_finite())
+        {
+            return Err(err(
+                "[perturbation] base_offset and base_velocity must be finite".into(),
+            ));
+        }
+        Ok(WholeBodyScenario {
+            model,
+            duration,
+            dt,
+            feet: file.robot.feet,
+            sole,
+            friction: positive("[robot] friction", file.robot.friction)?,
+            trunk: file.robot.trunk,
+            initial_posture: file.robot.initial_posture,
+            controller,
+            gains,
+            com_sine,
+            ground,
+            perturbation: Perturbation {
+                base_offset: p.base_offset,
+                base_velocity: p.base_velocity,
+                joint_offsets: p.joint_offsets,
+            },
+        })
+    }
+}
+
+/// The default gains with the file's overrides.
+fn gains(
+    table: &ControllerTable,
+    positive: &dyn Fn(&str, f64) -> Result<f64, ScenarioError>,
+) -> Result<WholeBodyGains, ScenarioError> {
+    let mut g = WholeBodyGains::default();
+    let [horizontal, vertical] = &mut g.com_damping;
+    let fields: [(&str, Option<f64>, &mut f64); 10] = [
+        ("com_stiffness", table.com_stiffness, &mut g.com_stiffness),
+        (
+            "com_damping_horizontal",
+            table.com_damping_horizontal,
+            horizontal,
+        ),
+        ("com_damping_vertical", table.com_damping_vertical, vertical),
+        (
+            "foot_stiffness",
+            table.foot_stiffness,
+            &mut g.foot_stiffness,
+        ),
+        ("foot_damping", table.foot_damping, &mut g.foot_damping),
+        (
+            "orientation_stiffness",
+            table.orientation_stiffness,
+            &mut g.orientation_stiffness,
+        ),
+        (
+            "orientation_damping",
+            table.orientation_damping,
+            &mut g.orientation_damping,
+        ),
+        (
+            "posture_stiffness",
+            table.posture_stiffness,
+            &mut g.posture_stiffness,
+        ),
+        (
+            "posture_damping",
+            table.posture_damping,
+            &mut g.posture_damping,
+        ),
+        (
+            "posture_weight",
+            table.posture_weight,
+            &mut g.posture_weight,
+        ),
+    ];
+    for (key, value, slot) in fields {
+        if let Some(v) = value {
+            *slot = positive(&format!("[controller] {key}"), v)?;
+        }
+    }
+    Ok(g)
+}

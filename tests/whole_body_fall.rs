@@ -1,0 +1,93 @@
+//! Issue 5, item 4: the project's biped in rapier loses the ground, falls and lands. Under
+//! whole-body RCF the posture stays bounded in the fall, the torque limits hold and the robot
+//! stands again; under the absolute-CoM baseline (same QP, same contact estimate) the posture
+//! diverges in the fall.
+
+mod common;
+
+use common::repo_path;
+use saffron::control::whole_body::WholeBodyKind;
+use saffron::sim::whole_body_run::{run_whole_body, WholeBodyRun};
+use saffron::sim::whole_body_scenario::WholeBodyScenario;
+
+fn run(file: &str, drop: Option<f64>) -> WholeBodyRun {
+    let mut scenario = WholeBodyScenario::load(&repo_path(file)).unwrap();
+    if let (Some(drop), Some(ground)) = (drop, scenario.ground.as_mut()) {
+        ground.1 = drop;
+    }
+    let run = run_whole_body(&scenario).unwrap();
+    assert!(run.error.is_none(), "{file}: {:?}", run.error);
+    run
+}
+
+fn tilt_deg(r: &saffron::sim::whole_body_run::WholeBodyRow) -> f64 {
+    r.base_roll.hypot(r.base_pitch).to_degrees()
+}
+
+#[test]
+fn rcf_keeps_its_posture_in_the_fall_and_stands_again_after_landing() {
+    for drop in [0.3, 0.5] {
+        let run = run("scenarios/biped_fall.toml", Some(drop));
+        let landing = run.landing.expect("the robot lands");
+        let fall: Vec<_> = run
+            .rows
+            .iter()
+            .filter(|r| r.t > 1.0 && r.t < landing)
+            .collect();
+        let worst_fall = fall.iter().map(|r| r.rel_error).fold(0.0, f64::max);
+        let worst_tau = run.rows.iter().map(|r| r.max_tau_ratio).fold(0.0, f64::max);
+        let last = run.rows.last().unwrap();
+        eprintln!(
+            "drop {drop} m: landing {landing:.3} s, fall rel error ≤ {worst_fall:.4} m, max τ/limit {worst_tau:.6}, final rel error {:.4} m, tilt {:.2}°, feet {}",
+            last.rel_error,
+            tilt_deg(last),
+            last.feet_in_contact
+        );
+        assert!(
+            fall.len() > 100,
+            "an actual fall: {} steps airborne",
+            fall.len()
+        );
+        assert!(
+            worst_fall < 0.05,
+            "posture bounded in the fall: {worst_fall}"
+        );
+        assert!(worst_tau <= 1.0 + 1e-6, "torque limits: {worst_tau}");
+        // Standing again: the last second on both feet, small error and tilt.
+        let settled: Vec<_> = run.rows.iter().filter(|r| r.t > last.t - 1.0).collect();
+        assert!(settled.iter().all(|r| r.feet_in_contact == 2));
+        let rel = settled.iter().map(|r| r.rel_error).fold(0.0, f64::max);
+        let tilt = settled.iter().map(|r| tilt_deg(r)).fold(0.0, f64::max);
+        assert!(rel < 0.01, "relative error after landing {rel}");
+        assert!(tilt < 10.0, "trunk tilt after landing {tilt}°");
+    }
+}
+
+#[test]
+fn absolute_com_loses_its_posture_in_the_fall() {
+    let run = run("scenarios/biped_fall_absolute_com.toml", None);
+    let scenario =
+        WholeBodyScenario::load(&repo_path("scenarios/biped_fall_absolute_com.toml")).unwrap();
+    assert_eq!(scenario.controller, WholeBodyKind::AbsoluteCom);
+    let worst = run.rows.iter().map(|r| r.rel_error).fold(0.0, f64::max);
+    let tilt = run.rows.iter().map(tilt_deg).fold(0.0, f64::max);
+    eprintln!("absolute-com: max rel error {worst:.3} m, max tilt {tilt:.1}°");
+    assert!(worst > 0.3, "posture diverges: {worst}");
+    assert!(tilt > 45.0, "the robot tumbles: {tilt}°");
+}
+
+#[test]
+fn rcf_tracks_a_com_sine_while_standing() {
+    let run = run("scenarios/biped_sine.toml", None);
+    let worst = run.rows.iter().map(|r| r.rel_error).fold(0.0, f64::max);
+    let tilt = run.rows.iter().map(tilt_deg).fold(0.0, f64::max);
+    let amplitude = run.rows.iter().map(|r| r.com.y.abs()).fold(0.0, f64::max);
+    eprintln!("sine: max rel error {worst:.4} m, tilt {tilt:.2}°, |com_y| ≤ {amplitude:.4} m");
+    assert!(run
+        .rows
+        .iter()
+        .all(|r| r.feet_in_contact == 2 || r.t < 0.05));
+    assert!(worst < 0.01, "tracking error {worst}");
+    assert!(amplitude > 0.025, "the CoM actually sways: {amplitude}");
+    assert!(tilt < 10.0);
+}

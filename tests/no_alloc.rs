@@ -7,10 +7,14 @@ mod common;
 
 use common::{fixture, load_fixture_model, repo_path};
 use nalgebra::Matrix6xX;
+use nalgebra::Vector3;
 use rand::rngs::StdRng;
 use rand::SeedableRng;
 use saffron::control::saff::{RelativeReference, SaffController, SaffControllerKind, SaffGains};
+use saffron::control::whole_body::{WholeBodyController, WholeBodyKind};
 use saffron::multibody::{self as mb, load_urdf, Data, Root};
+use saffron::sim::whole_body_run;
+use saffron::sim::whole_body_scenario::WholeBodyScenario;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -122,4 +126,30 @@ fn algorithms_and_control_cycles_allocate_nothing() {
             kind.name()
         );
     }
+
+    // Whole-body RCF on the biped standing (closed-form allocation path): no allocation.
+    let scenario = WholeBodyScenario::load(&repo_path("scenarios/biped_fall.toml")).unwrap();
+    let setup = whole_body_run::setup(&scenario).unwrap();
+    let biped = &setup.model;
+    let mut data = Data::new(biped);
+    let config = scenario.controller_config();
+    let (q, v) = (setup.q.as_slice(), setup.v.as_slice());
+    let mut controller =
+        WholeBodyController::new(biped, &mut data, &config, WholeBodyKind::Rcf, q, v).unwrap();
+    let offset = [
+        Vector3::new(0.0, 0.01, 0.0),
+        Vector3::zeros(),
+        Vector3::zeros(),
+    ];
+    controller.compute(biped, &mut data, q, v, offset).unwrap();
+    let n = allocations_during(|| {
+        for _ in 0..100 {
+            controller.compute(biped, &mut data, q, v, offset).unwrap();
+        }
+    });
+    assert_eq!(
+        *controller.controller.status(),
+        saffron::qp::QpStatus::Unconstrained
+    );
+    assert_eq!(n, 0, "100 whole-body RCF cycles allocated {n} times");
 }

@@ -7,9 +7,9 @@ use crate::rapier::{
 use crate::saff_run::RunError;
 use crate::whole_body_scenario::WholeBodyScenario;
 use nalgebra::{DVector, Matrix3, UnitQuaternion, Vector3};
+use saffron_control::effort_limits;
 use saffron_control::task_force::actuated_dofs;
-use saffron_control::whole_body::{WholeBodyConfig, WholeBodyController};
-use saffron_control::{effort_limits, ContactConstraints};
+use saffron_control::whole_body::WholeBodyController;
 use saffron_multibody::{self as mb, load_urdf, Data, Model, Root};
 use saffron_qp::QpStatus;
 use std::f64::consts::TAU;
@@ -272,17 +272,7 @@ pub fn run_whole_body(scenario: &WholeBodyScenario) -> Result<WholeBodyRun, RunE
     let mut sim = RapierSim::new(&model, &options)?;
     sim.set_state(q.as_slice(), v.as_slice())?;
     let mut data = Data::new(&model);
-    let config = WholeBodyConfig {
-        feet: scenario.feet.clone(),
-        trunk: scenario.trunk.clone(),
-        contact: ContactConstraints {
-            friction: scenario.friction,
-            half_length: scenario.sole.length / 2.0,
-            half_width: scenario.sole.width / 2.0,
-        },
-        dt: scenario.dt,
-        gains: scenario.gains.clone(),
-    };
+    let config = scenario.controller_config();
     let mut controller = WholeBodyController::new(
         &model,
         &mut data,

@@ -30,7 +30,8 @@
 //! ```
 
 use crate::scenario::ScenarioError;
-use saffron_control::whole_body::{WholeBodyGains, WholeBodyKind};
+use saffron_control::whole_body::{WholeBodyConfig, WholeBodyGains, WholeBodyKind};
+use saffron_control::ContactConstraints;
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -202,6 +203,21 @@ pub fn is_whole_body(text: &str) -> bool {
 }
 
 impl WholeBodyScenario {
+    /// The whole-body controller's configuration for this scenario.
+    pub fn controller_config(&self) -> WholeBodyConfig {
+        WholeBodyConfig {
+            feet: self.feet.clone(),
+            trunk: self.trunk.clone(),
+            contact: ContactConstraints {
+                friction: self.friction,
+                half_length: self.sole.length / 2.0,
+                half_width: self.sole.width / 2.0,
+            },
+            dt: self.dt,
+            gains: self.gains.clone(),
+        }
+    }
+
     pub fn load(path: &Path) -> Result<WholeBodyScenario, ScenarioError> {
         let text = std::fs::read_to_string(path).map_err(|e| ScenarioError {
             path: path.into(),

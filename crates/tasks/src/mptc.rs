@@ -94,7 +94,15 @@ pub fn update_task_dynamics(
         cholesky::solve_in_place(model, data, state.column.as_mut_slice());
         state.minv_jt.set_column(r, &state.column);
     }
-    state.jacobian.mul_to(&state.minv_jt, &mut state.inertia);
+    // J (M⁻¹ Jᵀ), by hand: nalgebra's product of dynamic matrices this size allocates a
+    // packing buffer (matrixmultiply), which a control cycle must not.
+    for r in 0..n {
+        for c in 0..n {
+            state.inertia[(r, c)] = (0..model.nv)
+                .map(|d| state.jacobian[(r, d)] * state.minv_jt[(d, c)])
+                .sum();
+        }
+    }
     if !invert_spd_in_place(&mut state.inertia) {
         return Err(TaskError::SingularTaskInertia);
     }

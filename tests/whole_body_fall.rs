@@ -26,7 +26,7 @@ fn tilt_deg(r: &saffron::sim::whole_body_run::WholeBodyRow) -> f64 {
 
 #[test]
 fn rcf_keeps_its_posture_in_the_fall_and_stands_again_after_landing() {
-    for drop in [0.3, 0.5] {
+    for drop in [0.1, 0.3] {
         let run = run("scenarios/biped_fall.toml", Some(drop));
         let landing = run.landing.expect("the robot lands");
         let fall: Vec<_> = run

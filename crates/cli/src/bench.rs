@@ -15,7 +15,8 @@ use std::time::Instant;
 
 #[derive(Args)]
 pub struct BenchArgs {
-    /// The robot's URDF file.
+    /// The robot's URDF file, or a whole-body scenario (.toml) whose controller cycle is timed
+    /// over the states of the scenario.
     model: PathBuf,
     /// How the root link is attached (see `saffron inspect --help`).
     #[arg(long, default_value = "fixed")]
@@ -23,15 +24,19 @@ pub struct BenchArgs {
     /// Number of random states (at least 1000).
     #[arg(long, default_value_t = 1000)]
     states: usize,
-    /// Number of timed rounds over all states.
-    #[arg(long, default_value_t = 21)]
-    rounds: usize,
+    /// Number of timed rounds over all states (default 21 for a URDF, 3 for a scenario).
+    #[arg(long)]
+    rounds: Option<usize>,
     /// Accept inertias that break the triangle inequality.
     #[arg(long)]
     allow_unphysical_inertia: bool,
     /// Print JSON (otherwise a table).
     #[arg(long)]
     json: bool,
+    /// Scenario benchmarks: the Pinocchio reference benchmark binary
+    /// (tools/pinocchio-bench/build/bench) to time `computeAllTerms` on the same URDF.
+    #[arg(long)]
+    pinocchio: Option<PathBuf>,
 }
 
 type Algorithm = fn(&Model, &mut Data, &State);
@@ -92,13 +97,22 @@ fn time_per_call(
 }
 
 pub fn run(args: &BenchArgs) -> Result<String, String> {
+    if args.model.extension().is_some_and(|e| e == "toml") {
+        return crate::bench_controller::run(
+            &args.model,
+            args.rounds.unwrap_or(3).max(1),
+            args.pinocchio.as_deref(),
+            args.json,
+        );
+    }
     if args.states < 1000 {
         return Err(format!(
             "--states: {} is below the minimum of 1000",
             args.states
         ));
     }
-    if args.rounds == 0 {
+    let rounds = args.rounds.unwrap_or(21);
+    if rounds == 0 {
         return Err("--rounds: must be at least 1".into());
     }
     let model = load_model(&args.model, &args.root, args.allow_unphysical_inertia)?;
@@ -109,13 +123,13 @@ pub fn run(args: &BenchArgs) -> Result<String, String> {
     let mut data = Data::new(&model);
     let mut medians = Map::new();
     for (name, f) in ALGORITHMS {
-        let ns = time_per_call(&model, &mut data, &states, args.rounds, f);
+        let ns = time_per_call(&model, &mut data, &states, rounds, f);
         medians.insert(name.to_string(), json!((ns * 10.0).round() / 10.0));
     }
     if args.json {
         let out = json!({
             "robot": model.name, "urdf": args.model.display().to_string(), "root": args.root,
-            "nq": model.nq, "nv": model.nv, "states": args.states, "rounds": args.rounds,
+            "nq": model.nq, "nv": model.nv, "states": args.states, "rounds": rounds,
             "median_ns": medians,
         });
         return serde_json::to_string_pretty(&out).map_err(|e| e.to_string());

@@ -4,9 +4,11 @@
 //! with code 2, with nothing on stdout.
 
 mod bench;
+mod bench_controller;
 mod input;
 mod inspect;
 mod plot;
+mod robustness;
 mod run;
 
 use clap::{Parser, Subcommand};
@@ -31,6 +33,8 @@ enum Command {
     Bench(bench::BenchArgs),
     /// Run a scenario file: simulate, write CSV and an SVG plot.
     Run(run::RunArgs),
+    /// Contact-robustness benchmark: drop heights × perturbations, RCF against absolute-com.
+    Robustness(robustness::RobustnessArgs),
 }
 
 /// How a command failed: bad input (exit code 2) or a failure while running (exit code 1).
@@ -75,6 +79,7 @@ fn main() -> ExitCode {
         Command::Inspect(args) => inspect::run(&args).map_err(CliError::from),
         Command::Bench(args) => bench::run(&args).map_err(CliError::from),
         Command::Run(args) => run::run(&args),
+        Command::Robustness(args) => robustness::run(&args).map_err(CliError::from),
     };
     match result {
         Ok(output) => {

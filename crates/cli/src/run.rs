@@ -26,7 +26,7 @@ pub struct RunArgs {
 }
 
 /// Writes a file through a temporary sibling and a rename (creating missing directories).
-fn write_atomically(
+pub(crate) fn write_atomically(
     path: &Path,
     write: impl FnOnce(&Path) -> Result<(), String>,
 ) -> Result<(), String> {

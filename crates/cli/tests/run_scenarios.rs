@@ -317,3 +317,90 @@ fn shipped_whole_body_scenario_writes_the_issue_columns_and_a_plot() {
     let svg = std::fs::read_to_string(&svg).unwrap();
     assert!(svg.contains("Relative CoM-to-stance-foot error"));
 }
+
+#[test]
+fn robustness_benchmark_prints_the_table_and_writes_csv_and_plot() {
+    let dir = out_dir("robustness");
+    let (csv, svg) = (dir.join("trials.csv"), dir.join("share.svg"));
+    let out = saffron(&[
+        "robustness",
+        &repo("scenarios/biped_fall.toml"),
+        "--drops",
+        "0.1",
+        "--trials",
+        "1",
+        "--csv",
+        csv.to_str().unwrap(),
+        "--plot",
+        svg.to_str().unwrap(),
+    ]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        stdout.contains("| drop [m] | rcf | absolute-com |"),
+        "{stdout}"
+    );
+    let rows: Vec<String> = std::fs::read_to_string(&csv)
+        .unwrap()
+        .lines()
+        .map(String::from)
+        .collect();
+    assert_eq!(rows.len(), 3, "header + one trial per controller: {rows:?}");
+    assert!(rows[1].starts_with("0.1,0,rcf,"));
+    assert!(rows[2].starts_with("0.1,0,absolute-com,"));
+    assert!(std::fs::read_to_string(&svg).unwrap().contains("<svg"));
+}
+
+#[test]
+fn robustness_needs_a_breaking_ground() {
+    let dir = out_dir("robustness_firm_ground");
+    let path = dir.join("firm.toml");
+    std::fs::write(&path, whole_body("", "")).unwrap();
+    let out = saffron(&["robustness", path.to_str().unwrap(), "--trials", "1"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");
+    assert!(
+        stderr.contains("firm.toml") && stderr.contains("breaks away"),
+        "{stderr}"
+    );
+}
+
+#[test]
+fn controller_bench_reports_cycle_times_and_paths_as_json() {
+    let out = saffron(&[
+        "bench",
+        &repo("scenarios/biped_sine.toml"),
+        "--json",
+        "--rounds",
+        "1",
+    ]);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["states"], 4001);
+    let median = v["cycle_median_us"].as_f64().unwrap();
+    let p99 = v["cycle_p99_us"].as_f64().unwrap();
+    assert!(median > 0.0 && p99 >= median, "{v}");
+    for phase in ["dynamics", "tasks", "qp"] {
+        assert!(
+            v["breakdown_median_us"][phase].as_f64().unwrap() > 0.0,
+            "{phase}: {v}"
+        );
+    }
+    let paths = &v["qp_paths"];
+    let total: u64 = ["closed_form", "clarabel", "failed"]
+        .iter()
+        .map(|k| paths[k].as_u64().unwrap())
+        .sum();
+    assert_eq!(total, 4001);
+}

@@ -11,6 +11,6 @@ pub mod task_force;
 pub mod whole_body;
 
 pub use task_force::{
-    effort_limits, Allocation, AllocationSettings, ContactConstraints, ControlError, Feedback,
-    TaskForceController,
+    effort_limits, Allocation, AllocationSettings, ContactConstraints, ControlError, CycleTimings,
+    Feedback, TaskForceController,
 };

@@ -28,6 +28,7 @@ use saffron_tasks::mptc::{
 use saffron_tasks::{
     update_dynamics, Task, TaskError, TaskGains, TaskKind, TaskReference, TaskState,
 };
+use std::time::Instant;
 use thiserror::Error;
 
 /// How contact wrenches enter the estimated task forces.
@@ -37,6 +38,16 @@ pub enum Allocation {
     ContactEstimate,
     /// Contact wrenches treated as commanded pseudo-inputs (Sec. V-B).
     PseudoControl,
+}
+
+/// Wall-clock time of the last cycle's phases, ns: the multibody pass ([`update_dynamics`]),
+/// the tasks and contacts (kinematics, task inertia, desired forces, allocation rows, feedback)
+/// and the allocation QP.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct CycleTimings {
+    pub dynamics_ns: f64,
+    pub tasks_ns: f64,
+    pub qp_ns: f64,
 }
 
 /// How the impedance part `D x̃̇ + K x̃` of the desired task forces (eq. 16) is applied.
@@ -55,7 +66,8 @@ pub enum Feedback {
     /// feedback is passive in every contact state: with the stiffness potential, the robot's
     /// internal energy can only decrease through `D` — in stance, in flight and at impact.
     /// The estimated allocation then only carries gravity (a configuration-dependent, bounded
-    /// torque in flight, whose effect is the paper's offset `m₂ g / k_R` of eq. 64).
+    /// torque in flight, whose effect is the paper's offset `m₂ g / k_R` of eq. 64). The QP
+    /// constrains its own share; the sum is clipped to the torque limits.
     Passive,
 }
 
@@ -111,6 +123,7 @@ pub struct TaskForceController {
     feedback_k: Vec<DVector<f64>>,
     generalized: DVector<f64>,
     zero_velocity: Vec<f64>,
+    timings: CycleTimings,
 }
 
 /// Weights, regularization and inequality constraints of the allocation.
@@ -247,6 +260,7 @@ impl TaskForceController {
             feedback_k: tasks_dims.iter().map(|&n| DVector::zeros(n)).collect(),
             generalized: DVector::zeros(model.nv),
             zero_velocity: vec![0.0; model.nv],
+            timings: CycleTimings::default(),
             actuated,
         }
     }
@@ -267,6 +281,11 @@ impl TaskForceController {
     /// How the last cycle's allocation was solved.
     pub fn status(&self) -> &QpStatus {
         &self.status
+    }
+
+    /// Phase timings of the last cycle.
+    pub fn timings(&self) -> CycleTimings {
+        self.timings
     }
 
     /// Counts of the allocation's paths (closed form, clarabel, failures).
@@ -298,7 +317,9 @@ impl TaskForceController {
         let passive = self.settings.feedback == Feedback::Passive;
         // Passive feedback: the allocation sees the robot at rest (gravity only).
         let dynamics_velocity = if passive { &self.zero_velocity[..] } else { v };
+        let start = Instant::now();
         update_dynamics(model, data, q, dynamics_velocity);
+        let dynamics_done = Instant::now();
         for (index, (contact, state)) in self
             .contacts
             .iter()
@@ -336,28 +357,33 @@ impl TaskForceController {
         if self.qp.shape().cones > 0 {
             self.assemble_contact_constraints(data);
         }
+        let tasks_done = Instant::now();
+        let solved = self.solve();
+        let qp_done = Instant::now();
+        self.timings = CycleTimings {
+            dynamics_ns: (dynamics_done - start).as_secs_f64() * 1e9,
+            tasks_ns: (tasks_done - dynamics_done).as_secs_f64() * 1e9,
+            qp_ns: (qp_done - tasks_done).as_secs_f64() * 1e9,
+        };
+        solved?;
         if passive {
-            self.shift_constraints_by_feedback();
-        }
-        self.solve()?;
-        if passive {
-            self.u += &self.feedback_torque;
+            self.add_clipped_feedback();
         }
         let na = self.actuated.len();
         self.torques.copy_from(&self.u.rows(0, na));
         Ok(&self.torques)
     }
 
-    /// The QP's variable is the allocated part `u − τ_fb`: the torque limits, written for the
-    /// total `u`, move by the feedback torque. Cones and CoP rows stay on the allocated part's
-    /// estimated wrench: constraining the feedback's share too would make the allocation a
-    /// second, non-passive feedback on the state in flight (where the estimate is wrong).
-    fn shift_constraints_by_feedback(&mut self) {
-        let d = &mut self.qp_data;
+    /// Passive feedback: the total torque `τ_ff + τ_fb` clipped to the torque limits. The QP
+    /// keeps the limits (and the cones and CoP rows) on its own share `τ_ff`, which makes it
+    /// feasible whenever holding the robot's weight is; constraining the feedback's share too
+    /// would make the allocation a second, non-passive feedback on the state in flight (where
+    /// the estimate is wrong) and the QP infeasible whenever the feedback saturates.
+    fn add_clipped_feedback(&mut self) {
+        self.u += &self.feedback_torque;
         if let Some(limits) = &self.settings.torque_limits {
-            for i in 0..limits.len().min(d.upper.len()) {
-                d.upper[i] = limits[i] - self.feedback_torque[i];
-                d.lower[i] = -limits[i] - self.feedback_torque[i];
+            for (u, &limit) in self.u.iter_mut().zip(limits.iter()) {
+                *u = u.clamp(-limit, limit);
             }
         }
     }

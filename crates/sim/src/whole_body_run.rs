@@ -12,6 +12,7 @@ use saffron_control::task_force::actuated_dofs;
 use saffron_control::whole_body::WholeBodyController;
 use saffron_multibody::{self as mb, load_urdf, Data, Model, Root};
 use saffron_qp::QpStatus;
+use std::collections::BTreeMap;
 use std::f64::consts::TAU;
 use std::io::Write;
 use std::time::Instant;
@@ -122,10 +123,47 @@ const SOLE_THICKNESS: f64 = 0.02;
 /// contact shapes of a scenario.
 pub struct Setup {
     pub model: Model,
+    /// The unperturbed initial configuration: the controller's references come from it.
+    pub q_nominal: DVector<f64>,
+    /// The perturbed initial state the simulation starts from.
     pub q: DVector<f64>,
     pub v: DVector<f64>,
     pub shapes: Vec<ContactShape>,
     pub feet: Vec<usize>,
+}
+
+/// Adds the angles of a `[table]` (joint name → rad) to `q`.
+fn add_joint_angles(
+    model: &Model,
+    q: &mut DVector<f64>,
+    (table, angles): (&str, &BTreeMap<String, f64>),
+) -> Result<(), RunError> {
+    for (joint, angle) in angles {
+        let j = joint_index(model, joint)
+            .filter(|&j| model.joints[j].nq() == 1)
+            .ok_or_else(|| {
+                RunError::Model(format!(
+                    "{}: [{table}] {joint}: no such one-DoF joint",
+                    model.name
+                ))
+            })?;
+        q[model.joints[j].idx_q] += angle;
+    }
+    Ok(())
+}
+
+/// Height of the lowest frame of a body at `q`.
+fn lowest_frame_height(model: &Model, q: &DVector<f64>) -> f64 {
+    let mut data = Data::new(model);
+    mb::forward_kinematics_positions(model, &mut data, q.as_slice());
+    mb::update_frame_placements(model, &mut data);
+    model
+        .frames
+        .iter()
+        .enumerate()
+        .filter(|(_, f)| f.body.is_some())
+        .map(|(i, _)| data.o_m_f[i].translation.z)
+        .fold(f64::INFINITY, f64::min)
 }
 
 fn joint_index(model: &Model, name: &str) -> Option<usize> {
@@ -147,25 +185,18 @@ pub fn setup(scenario: &WholeBodyScenario) -> Result<Setup, RunError> {
             })
         })
         .collect::<Result<Vec<_>, _>>()?;
-    let mut q = model.neutral();
-    let postures = [
-        ("robot.initial_posture", &scenario.initial_posture),
-        (
-            "perturbation.joint_offsets",
-            &scenario.perturbation.joint_offsets,
-        ),
-    ];
-    for (table, map) in postures {
-        for (joint, angle) in map {
-            let j = joint_index(&model, joint)
-                .filter(|&j| model.joints[j].nq() == 1)
-                .ok_or_else(|| {
-                    RunError::Model(format!("{name}: [{table}] {joint}: no such one-DoF joint"))
-                })?;
-            q[model.joints[j].idx_q] += angle;
-        }
-    }
-    place_soles_on_ground(&model, &mut q, feet[0]);
+    let mut nominal = model.neutral();
+    let posture = ("robot.initial_posture", &scenario.initial_posture);
+    add_joint_angles(&model, &mut nominal, posture)?;
+    place_soles_on_ground(&model, &mut nominal, feet[0]);
+    let mut q = nominal.clone();
+    let offsets = (
+        "perturbation.joint_offsets",
+        &scenario.perturbation.joint_offsets,
+    );
+    add_joint_angles(&model, &mut q, offsets)?;
+    // Perturbed joints must not start inside the ground.
+    q[2] -= lowest_frame_height(&model, &q).min(0.0);
     for axis in 0..3 {
         q[axis] += scenario.perturbation.base_offset[axis];
     }
@@ -196,6 +227,7 @@ pub fn setup(scenario: &WholeBodyScenario) -> Result<Setup, RunError> {
     }
     Ok(Setup {
         model,
+        q_nominal: nominal,
         q,
         v,
         shapes,
@@ -224,21 +256,15 @@ fn place_soles_on_ground(model: &Model, q: &mut DVector<f64>, stance: usize) {
     q[4] = base.j;
     q[5] = base.k;
     q[6] = base.w;
+    let lowest = lowest_frame_height(model, q);
     mb::forward_kinematics_positions(model, &mut data, q.as_slice());
     mb::update_frame_placements(model, &mut data);
-    let lowest = model
-        .frames
-        .iter()
-        .enumerate()
-        .filter(|(_, f)| f.body.is_some())
-        .map(|(i, _)| data.o_m_f[i].translation.z)
-        .fold(f64::INFINITY, f64::min);
     let stance_z = data.o_m_f[stance].translation.z;
     q[2] -= stance_z.min(lowest);
 }
 
 /// `(offset, rate, acceleration)` of the CoM reference at `t`.
-fn com_offset(scenario: &WholeBodyScenario, t: f64) -> [Vector3<f64>; 3] {
+pub fn com_offset(scenario: &WholeBodyScenario, t: f64) -> [Vector3<f64>; 3] {
     let mut out = [Vector3::zeros(); 3];
     if let Some(s) = scenario.com_sine {
         let w = TAU * s.frequency;
@@ -252,8 +278,18 @@ fn com_offset(scenario: &WholeBodyScenario, t: f64) -> [Vector3<f64>; 3] {
 /// Runs a whole-body scenario in rapier. Errors before the first step (model, setup) are
 /// returned; a failure during the run stops it and is kept in [`WholeBodyRun::error`].
 pub fn run_whole_body(scenario: &WholeBodyScenario) -> Result<WholeBodyRun, RunError> {
+    run_whole_body_with(scenario, |_, _, _| {})
+}
+
+/// [`run_whole_body`], handing every step's `(t, q, v)` to `visit` (e.g. to collect the
+/// states a controller benchmark replays).
+pub fn run_whole_body_with(
+    scenario: &WholeBodyScenario,
+    mut visit: impl FnMut(f64, &DVector<f64>, &DVector<f64>),
+) -> Result<WholeBodyRun, RunError> {
     let Setup {
         model,
+        q_nominal,
         q,
         v,
         shapes,
@@ -273,13 +309,14 @@ pub fn run_whole_body(scenario: &WholeBodyScenario) -> Result<WholeBodyRun, RunE
     sim.set_state(q.as_slice(), v.as_slice())?;
     let mut data = Data::new(&model);
     let config = scenario.controller_config();
+    let zero = DVector::zeros(model.nv);
     let mut controller = WholeBodyController::new(
         &model,
         &mut data,
         &config,
         scenario.controller,
-        q.as_slice(),
-        v.as_slice(),
+        q_nominal.as_slice(),
+        zero.as_slice(),
     )
     .map_err(|e| RunError::Controller(e.to_string()))?;
     let initial_relative = data.com - data.o_m_f[feet[0]].translation;
@@ -297,6 +334,7 @@ pub fn run_whole_body(scenario: &WholeBodyScenario) -> Result<WholeBodyRun, RunE
     for _ in 0..=steps {
         let t = sim.time();
         let (q, v) = sim.state();
+        visit(t, q, v);
         let offset = com_offset(scenario, t);
         let start = Instant::now();
         let result = controller.compute(&model, &mut data, q.as_slice(), v.as_slice(), offset);

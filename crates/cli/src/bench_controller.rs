@@ -1,0 +1,164 @@
+//! `saffron bench SCENARIO.toml`: the whole-body controller's cycle over the states of its own
+//! scenario (the scenario is simulated once in rapier and every step's state replayed), with the
+//! time split into the multibody pass, the tasks and the allocation QP, and how often each
+//! allocation path ran. With `--pinocchio BIN` the Pinocchio reference benchmark
+//! (`tools/pinocchio-bench`) times `computeAllTerms` on the same URDF in the same run.
+
+use nalgebra::DVector;
+use saffron_control::whole_body::WholeBodyController;
+use saffron_multibody::Data;
+use saffron_qp::QpStatus;
+use saffron_sim::whole_body_run::{com_offset, run_whole_body_with, setup};
+use saffron_sim::whole_body_scenario::WholeBodyScenario;
+use serde_json::json;
+use std::path::Path;
+use std::process::Command;
+use std::time::Instant;
+
+/// The value at quantile `p` of sorted samples.
+fn quantile(sorted: &[f64], p: f64) -> f64 {
+    sorted[((sorted.len() - 1) as f64 * p).round() as usize]
+}
+
+/// `computeAllTerms` median (µs) from the Pinocchio benchmark binary, on a free-flyer URDF.
+fn pinocchio_all_terms_us(binary: &Path, urdf: &Path) -> Result<f64, String> {
+    let out = Command::new(binary)
+        .arg(urdf)
+        .args(["--states", "1000", "--rounds", "21"])
+        .output()
+        .map_err(|e| format!("--pinocchio {}: {e}", binary.display()))?;
+    if !out.status.success() {
+        return Err(format!(
+            "--pinocchio {}: exit {:?}: {}",
+            binary.display(),
+            out.status.code(),
+            String::from_utf8_lossy(&out.stderr)
+                .lines()
+                .next()
+                .unwrap_or("")
+        ));
+    }
+    let value: serde_json::Value = serde_json::from_slice(&out.stdout)
+        .map_err(|e| format!("--pinocchio {}: not JSON: {e}", binary.display()))?;
+    value["median_ns"]["all_terms"]
+        .as_f64()
+        .map(|ns| ns / 1000.0)
+        .ok_or_else(|| format!("--pinocchio {}: no median_ns.all_terms", binary.display()))
+}
+
+pub fn run(
+    path: &Path,
+    rounds: usize,
+    pinocchio: Option<&Path>,
+    as_json: bool,
+) -> Result<String, String> {
+    let scenario = WholeBodyScenario::load(path).map_err(|e| e.to_string())?;
+    let name = path.display();
+    let mut states: Vec<(f64, DVector<f64>, DVector<f64>)> = Vec::new();
+    let run = run_whole_body_with(&scenario, |t, q, v| states.push((t, q.clone(), v.clone())))
+        .map_err(|e| format!("{name}: {e}"))?;
+    if states.len() < 1000 {
+        return Err(format!(
+            "{name}: {} states; the benchmark needs at least 1000 (duration / dt)",
+            states.len()
+        ));
+    }
+    let initial = setup(&scenario).map_err(|e| format!("{name}: {e}"))?;
+    let model = &initial.model;
+    let mut data = Data::new(model);
+    let config = scenario.controller_config();
+    let zero = DVector::zeros(model.nv);
+    let (q0, v0) = (initial.q_nominal.as_slice(), zero.as_slice());
+    let mut controller =
+        WholeBodyController::new(model, &mut data, &config, scenario.controller, q0, v0)
+            .map_err(|e| format!("{name}: {e}"))?;
+    let mut cycles = Vec::with_capacity(states.len() * rounds);
+    let mut phases = [Vec::new(), Vec::new(), Vec::new()];
+    let mut paths = [0usize; 3];
+    for round in 0..=rounds {
+        for (t, q, v) in &states {
+            let offset = com_offset(&scenario, *t);
+            let start = Instant::now();
+            let result = controller.compute(model, &mut data, q.as_slice(), v.as_slice(), offset);
+            let ns = start.elapsed().as_secs_f64() * 1e9;
+            result.map_err(|e| format!("{name}: controller at t = {t} s: {e}"))?;
+            if round == 0 {
+                // Warm-up round; it counts the allocation paths.
+                let path = match controller.controller.status() {
+                    QpStatus::Unconstrained => 0,
+                    QpStatus::Solved { .. } => 1,
+                    QpStatus::Failed { .. } => 2,
+                };
+                paths[path] += 1;
+                continue;
+            }
+            let timings = controller.controller.timings();
+            cycles.push(ns / 1000.0);
+            phases[0].push(timings.dynamics_ns / 1000.0);
+            phases[1].push(timings.tasks_ns / 1000.0);
+            phases[2].push(timings.qp_ns / 1000.0);
+        }
+    }
+    cycles.sort_by(f64::total_cmp);
+    for p in &mut phases {
+        p.sort_by(f64::total_cmp);
+    }
+    let round2 = |x: f64| (x * 100.0).round() / 100.0;
+    let median = round2(quantile(&cycles, 0.5));
+    let p99 = round2(quantile(&cycles, 0.99));
+    let pinocchio_us = pinocchio
+        .map(|bin| pinocchio_all_terms_us(bin, &scenario.model))
+        .transpose()?;
+    let out = json!({
+        "scenario": name.to_string(),
+        "controller": scenario.controller.name(),
+        "robot": model.name,
+        "nv": model.nv,
+        "states": states.len(),
+        "rounds": rounds,
+        "run_error": run.error,
+        "cycle_median_us": median,
+        "cycle_p99_us": p99,
+        "breakdown_median_us": {
+            "dynamics": round2(quantile(&phases[0], 0.5)),
+            "tasks": round2(quantile(&phases[1], 0.5)),
+            "qp": round2(quantile(&phases[2], 0.5)),
+        },
+        "breakdown_p99_us": {
+            "dynamics": round2(quantile(&phases[0], 0.99)),
+            "tasks": round2(quantile(&phases[1], 0.99)),
+            "qp": round2(quantile(&phases[2], 0.99)),
+        },
+        "qp_paths": { "closed_form": paths[0], "clarabel": paths[1], "failed": paths[2] },
+        "pinocchio_compute_all_terms_us": pinocchio_us.map(round2),
+        "cycle_median_over_compute_all_terms": pinocchio_us.map(|p| round2(median / p)),
+    });
+    if as_json {
+        return serde_json::to_string_pretty(&out).map_err(|e| e.to_string());
+    }
+    let mut text = format!(
+        "{name}: {} controller on {} (nv = {}), {} states × {rounds} rounds\n",
+        scenario.controller.name(),
+        model.name,
+        model.nv,
+        states.len()
+    );
+    text += &format!("cycle median {median} µs, p99 {p99} µs\n");
+    text += &format!(
+        "median dynamics {} µs, tasks {} µs, qp {} µs\n",
+        out["breakdown_median_us"]["dynamics"],
+        out["breakdown_median_us"]["tasks"],
+        out["breakdown_median_us"]["qp"]
+    );
+    text += &format!(
+        "allocation paths: closed form {}, clarabel {}, failed {}",
+        paths[0], paths[1], paths[2]
+    );
+    if let Some(p) = pinocchio_us {
+        text += &format!(
+            "\nPinocchio computeAllTerms {p:.2} µs: ratio {:.2}",
+            median / p
+        );
+    }
+    Ok(text)
+}

@@ -102,8 +102,11 @@ pub struct TaskForceController {
     pub actuated: Vec<usize>,
     task_states: Vec<TaskState>,
     contact_states: Vec<TaskState>,
-    /// `f_est = A u + c`: the allocation matrix, offset and desired forces, stacked over tasks.
-    a: DMatrix<f64>,
+    /// `f_est = A u + c`: the allocation matrix (stored transposed, one contiguous column per
+    /// task row), offset and desired forces, stacked over tasks.
+    a_t: DMatrix<f64>,
+    /// `(T_c Sᵀ)ᵀ`, the planned contacts' pseudo-inverse on the inputs (nu × contact rows).
+    contact_b_t: DMatrix<f64>,
     c: DVector<f64>,
     desired: DVector<f64>,
     desired_k: Vec<DVector<f64>>,
@@ -246,7 +249,8 @@ impl TaskForceController {
             allocation,
             task_states,
             contact_states,
-            a: DMatrix::zeros(m, nu),
+            a_t: DMatrix::zeros(nu, m),
+            contact_b_t: DMatrix::zeros(actuated.len(), nc),
             c: DVector::zeros(m),
             desired: DVector::zeros(m),
             qp: Allocator::new(shape, QpSettings::default()),
@@ -390,20 +394,32 @@ impl TaskForceController {
 
     /// Fills `A` and `c` of `f_est = A u + c`, row by row of the stacked task forces.
     fn assemble_allocation(&mut self) {
+        let nu = self.a_t.nrows();
+        let mut col = 0;
+        for contact in &self.contact_states {
+            let nv = contact.pinv_t.nrows();
+            for s in 0..contact.x.len() {
+                let t_cs = &contact.pinv_t.as_slice()[s * nv..(s + 1) * nv];
+                for (i, &dof) in self.actuated.iter().enumerate() {
+                    self.contact_b_t[(i, col)] = t_cs[dof];
+                }
+                col += 1;
+            }
+        }
         let mut row = 0;
         for state in &self.task_states {
             for r in 0..state.x.len() {
                 contact_coupling(state, r, &self.contact_states, &mut self.row_contact);
-                let (a_row, c_row) = (&mut self.a, &mut self.c[row]);
-                *c_row = fill_row(
+                let column = &mut self.a_t.as_mut_slice()[row * nu..(row + 1) * nu];
+                self.c[row] = fill_row(
                     self.allocation,
                     &self.actuated,
                     state,
                     r,
                     &self.contact_states,
+                    &self.contact_b_t,
                     &self.row_contact,
-                    a_row,
-                    row,
+                    column,
                 );
                 row += 1;
             }
@@ -413,7 +429,7 @@ impl TaskForceController {
     /// The allocation QP: `min Σ w ‖A u − (f_des − c)‖² + ε ‖u‖²` under the constraints; its
     /// closed-form optimum when that is feasible (exact), clarabel otherwise.
     fn solve(&mut self) -> Result<(), ControlError> {
-        self.qp_data.a.copy_from(&self.a);
+        self.qp_data.a.tr_copy_from(&self.a_t);
         self.qp_data.b.copy_from(&self.desired);
         self.qp_data.b -= &self.c;
         let (u, status) = self.qp.solve(&self.qp_data);
@@ -506,18 +522,19 @@ fn contact_frame_count(contacts: &[Task]) -> usize {
 
 /// `T_k J_cᵀ` for row `r` of task `k`, over all contacts.
 fn contact_coupling(state: &TaskState, r: usize, contacts: &[TaskState], out: &mut DVector<f64>) {
+    let nv = state.pinv_t.nrows();
+    let t = &state.pinv_t.as_slice()[r * nv..(r + 1) * nv];
     let mut col = 0;
     for contact in contacts {
-        for s in 0..contact.x.len() {
-            out[col] = (0..state.pinv.ncols())
-                .map(|d| state.pinv[(r, d)] * contact.jacobian[(s, d)])
-                .sum();
+        for jc in contact.jacobian_t.as_slice().chunks_exact(nv) {
+            out[col] = t.iter().zip(jc).map(|(a, b)| a * b).sum();
             col += 1;
         }
     }
 }
 
-/// Row `row` of `A` for row `r` of a task; returns that row's offset `c`.
+/// Row `r` of a task's block of `A` (written into `column`, a column of `Aᵀ`); returns that
+/// row's offset `c`.
 #[allow(clippy::too_many_arguments)]
 fn fill_row(
     allocation: Allocation,
@@ -525,35 +542,36 @@ fn fill_row(
     state: &TaskState,
     r: usize,
     contacts: &[TaskState],
+    contact_b_t: &DMatrix<f64>,
     coupling: &DVector<f64>,
-    a: &mut DMatrix<f64>,
-    row: usize,
+    column: &mut [f64],
 ) -> f64 {
-    for (i, &dof) in actuated.iter().enumerate() {
-        a[(row, i)] = state.pinv[(r, dof)];
+    let nv = state.pinv_t.nrows();
+    let t = &state.pinv_t.as_slice()[r * nv..(r + 1) * nv];
+    for (a, &dof) in column.iter_mut().zip(actuated) {
+        *a = t[dof];
     }
     match allocation {
         Allocation::ContactEstimate => {
             // A = T_k Sᵀ − (T_k J_cᵀ) T_c Sᵀ,  c = (T_k J_cᵀ) (T_c h − Λ_c J̇_c v).
+            let na = actuated.len();
             let mut offset = 0.0;
-            let mut col = 0;
-            for contact in contacts {
-                for s in 0..contact.x.len() {
-                    let weight = coupling[col];
-                    offset += weight * contact.nonlinear_force[s];
-                    for (i, &dof) in actuated.iter().enumerate() {
-                        a[(row, i)] -= weight * contact.pinv[(s, dof)];
-                    }
-                    col += 1;
+            let nonlinear = contacts.iter().flat_map(|c| c.nonlinear_force.iter());
+            for ((&weight, &h_s), b) in coupling
+                .iter()
+                .zip(nonlinear)
+                .zip(contact_b_t.as_slice().chunks_exact(na))
+            {
+                offset += weight * h_s;
+                for (a, &b) in column.iter_mut().zip(b) {
+                    *a -= weight * b;
                 }
             }
             offset
         }
         Allocation::PseudoControl => {
             // A = T_k [Sᵀ  J_cᵀ],  c = 0.
-            for (k, weight) in coupling.iter().enumerate() {
-                a[(row, actuated.len() + k)] = *weight;
-            }
+            column[actuated.len()..].copy_from_slice(coupling.as_slice());
             0.0
         }
     }

@@ -264,7 +264,13 @@ impl WholeBodyController {
         let dt = config.dt;
         let states = controller.task_states().to_vec();
         for ((plan, (_, gains)), state) in plans.iter().zip(&mut controller.tasks).zip(&states) {
-            let inverse_inertia = &state.jacobian * &state.minv_jt;
+            let mut inverse_inertia = state.inertia.clone();
+            if !saffron_tasks::mptc::invert_spd_in_place(&mut inverse_inertia) {
+                return Err(ControlError::Task {
+                    index: 0,
+                    source: TaskError::SingularTaskInertia,
+                });
+            }
             for i in 0..plan.task.dim() {
                 let lambda = 1.0 / inverse_inertia[(i, i)];
                 let stiffness = plan.stiffness[i].min(lambda * (0.3 / dt).powi(2));

@@ -69,11 +69,18 @@ pub fn solve_in_place(model: &Model, data: &Data, x: &mut [f64]) {
     for (xi, di) in x.iter_mut().zip(&data.ltdl_diagonal) {
         *xi /= di;
     }
-    for k in 0..n {
-        let sum: f64 = model.dof_ancestors[k]
-            .iter()
-            .map(|&j| u[j * n + k] * x[j])
-            .sum();
-        x[k] -= sum;
+    // Uᵀ x = z by columns of Uᵀ: x_j is final once its ancestors are done, then it updates its
+    // (contiguous) descendants with the contiguous row j of U.
+    for j in 0..n {
+        let s = j + 1..j + 1 + model.dof_descendants[j];
+        let xj = x[j];
+        if xj != 0.0 {
+            for (xk, &ujk) in x[s.clone()]
+                .iter_mut()
+                .zip(&u[j * n + s.start..j * n + s.end])
+            {
+                *xk -= ujk * xj;
+            }
+        }
     }
 }

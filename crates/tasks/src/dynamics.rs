@@ -8,8 +8,13 @@ use saffron_multibody::{self as mb, cholesky, Data, Model};
 pub fn update_dynamics(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) {
     mb::crba(model, data, q);
     cholesky::decompose(model, data);
-    mb::gravity_torques(model, data, q);
     mb::nonlinear_effects(model, data, q, v);
+    if v.iter().all(|&x| x == 0.0) {
+        // At rest h = τ_g: one RNEA pass instead of two.
+        data.gravity_torques.copy_from(&data.nonlinear_effects);
+    } else {
+        mb::gravity_torques(model, data, q);
+    }
     mb::com_jacobian(model, data, q);
     mb::com_bias_acceleration(model, data, q, v);
     mb::update_frame_placements(model, data);

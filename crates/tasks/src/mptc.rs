@@ -53,27 +53,34 @@ impl TaskReference {
 /// which SPD matrices do not need). Returns false when a pivot is not positive.
 pub fn invert_spd_in_place(a: &mut DMatrix<f64>) -> bool {
     let n = a.nrows();
-    let scale = (0..n).map(|i| a[(i, i)].abs()).fold(0.0, f64::max);
+    let m = a.as_mut_slice(); // column-major: (i, j) at j * n + i
+    let scale = (0..n).map(|i| m[i * n + i].abs()).fold(0.0, f64::max);
     for k in 0..n {
-        let pivot = a[(k, k)];
+        let pivot = m[k * n + k];
         if pivot.is_nan() || pivot <= 1e-14 * scale {
             return false;
         }
         let inv = 1.0 / pivot;
+        // Row k scaled by 1/pivot; the pivot entry held at 0 while the other columns are
+        // eliminated, so that the column loops below run over whole contiguous columns.
         for j in 0..n {
-            a[(k, j)] *= inv;
+            m[j * n + k] *= inv;
         }
-        a[(k, k)] = inv;
-        for i in (0..n).filter(|&i| i != k) {
-            let factor = a[(i, k)];
-            if factor != 0.0 {
-                for j in 0..n {
-                    let akj = if j == k { inv } else { a[(k, j)] };
-                    a[(i, j)] -= factor * akj;
+        m[k * n + k] = 0.0;
+        let (before, rest) = m.split_at_mut(k * n);
+        let (column_k, after) = rest.split_at_mut(n);
+        for column in before.chunks_exact_mut(n).chain(after.chunks_exact_mut(n)) {
+            let akj = column[k];
+            if akj != 0.0 {
+                for (x, &c) in column.iter_mut().zip(column_k.iter()) {
+                    *x -= c * akj;
                 }
-                a[(i, k)] = -factor * inv;
             }
         }
+        for x in column_k.iter_mut() {
+            *x *= -inv;
+        }
+        column_k[k] = inv;
     }
     true
 }
@@ -81,49 +88,127 @@ pub fn invert_spd_in_place(a: &mut DMatrix<f64>) -> bool {
 /// Task inertia `Λ = (J M⁻¹ Jᵀ)⁻¹`, dynamically consistent pseudo-inverse `T = Λ J M⁻¹`
 /// (eq. 15), gravity task force `T τ_g` and nonlinear task force `T h − Λ J̇ v`, from the
 /// task's Jacobian and a `data` prepared by [`crate::update_dynamics`].
+///
+/// Written with contiguous column loops rather than nalgebra products: the products of dynamic
+/// matrices this size allocate a packing buffer (matrixmultiply), which a control cycle must
+/// not, and the strided element access they would replace is slower.
 pub fn update_task_dynamics(
     model: &Model,
     data: &Data,
     state: &mut TaskState,
 ) -> Result<(), TaskError> {
-    let n = state.x.len();
-    for r in 0..n {
-        for c in 0..model.nv {
-            state.column[c] = state.jacobian[(r, c)];
-        }
-        cholesky::solve_in_place(model, data, state.column.as_mut_slice());
-        state.minv_jt.set_column(r, &state.column);
+    if state.full_posture {
+        return full_posture_dynamics(data, state);
     }
-    // J (M⁻¹ Jᵀ), by hand: nalgebra's product of dynamic matrices this size allocates a
-    // packing buffer (matrixmultiply), which a control cycle must not.
-    for r in 0..n {
-        for c in 0..n {
-            state.inertia[(r, c)] = (0..model.nv)
-                .map(|d| state.jacobian[(r, d)] * state.minv_jt[(d, c)])
-                .sum();
+    let (n, nv) = (state.x.len(), model.nv);
+    // Jᵀ, then M⁻¹ Jᵀ column by column (the sparse factorization of M).
+    state.jacobian_t.tr_copy_from(&state.jacobian);
+    state.minv_jt.copy_from(&state.jacobian_t);
+    for column in state.minv_jt.as_mut_slice().chunks_exact_mut(nv) {
+        cholesky::solve_in_place(model, data, column);
+    }
+    // Λ⁻¹ = J (M⁻¹ Jᵀ), symmetric.
+    {
+        let jt = state.jacobian_t.as_slice();
+        let x = state.minv_jt.as_slice();
+        for r in 0..n {
+            for c in r..n {
+                let value = dot(&jt[r * nv..(r + 1) * nv], &x[c * nv..(c + 1) * nv]);
+                state.inertia[(r, c)] = value;
+                state.inertia[(c, r)] = value;
+            }
         }
     }
     if !invert_spd_in_place(&mut state.inertia) {
         return Err(TaskError::SingularTaskInertia);
     }
-    // T = Λ (M⁻¹ Jᵀ)ᵀ, as M is symmetric.
-    for r in 0..n {
-        for c in 0..model.nv {
-            state.pinv[(r, c)] = (0..n)
-                .map(|s| state.inertia[(r, s)] * state.minv_jt[(c, s)])
-                .sum();
+    // Tᵀ = (M⁻¹ Jᵀ) Λ (Λ and M symmetric), column r = Σ_s (M⁻¹Jᵀ)_s Λ_sr.
+    {
+        let x = state.minv_jt.as_slice();
+        let t = state.pinv_t.as_mut_slice();
+        t.fill(0.0);
+        for r in 0..n {
+            let column = &mut t[r * nv..(r + 1) * nv];
+            for s in 0..n {
+                let lambda = state.inertia[(s, r)];
+                for (out, &xs) in column.iter_mut().zip(&x[s * nv..(s + 1) * nv]) {
+                    *out += xs * lambda;
+                }
+            }
         }
     }
-    state
-        .pinv
-        .mul_to(&data.gravity_torques, &mut state.gravity_force);
-    state
-        .pinv
-        .mul_to(&data.nonlinear_effects, &mut state.nonlinear_force);
+    state.pinv.tr_copy_from(&state.pinv_t);
+    let t = state.pinv_t.as_slice();
+    for r in 0..n {
+        let column = &t[r * nv..(r + 1) * nv];
+        state.gravity_force[r] = dot(column, data.gravity_torques.as_slice());
+        state.nonlinear_force[r] = dot(column, data.nonlinear_effects.as_slice());
+    }
     state
         .nonlinear_force
         .gemv(-1.0, &state.inertia, &state.bias, 1.0);
     Ok(())
+}
+
+/// The task dynamics of a posture over every joint `j` of a free-flyer robot (base `b`), in
+/// closed form from the blocks of `M`: with the Schur complement, `(M⁻¹)_jj = Λ⁻¹` for
+/// `Λ = M_jj − M_jb M_bb⁻¹ M_bj` and `(M⁻¹)_jb = −Λ⁻¹ M_jb M_bb⁻¹`, so
+/// `T = Λ S M⁻¹ = [−M_jb M_bb⁻¹, I]`: no inversion of the joint-space block, one 6 × 6 solve.
+/// (`M⁻¹ Jᵀ` is not formed on this path.)
+fn full_posture_dynamics(data: &Data, state: &mut TaskState) -> Result<(), TaskError> {
+    let m = &data.mass_matrix;
+    let n = state.x.len();
+    let mut base = nalgebra::Matrix6::<f64>::zeros();
+    for r in 0..6 {
+        for c in 0..6 {
+            base[(r, c)] = m[(r, c)];
+        }
+    }
+    let Some(base) = base.cholesky() else {
+        return Err(TaskError::SingularTaskInertia);
+    };
+    // X = M_bb⁻¹ M_bj, column by column.
+    for c in 0..n {
+        let mut column = nalgebra::Vector6::from_fn(|r, _| m[(r, 6 + c)]);
+        base.solve_mut(&mut column);
+        state.base_coupling.set_column(c, &column);
+    }
+    let x = &state.base_coupling;
+    for r in 0..n {
+        for c in r..n {
+            let coupling: f64 = (0..6).map(|b| m[(b, 6 + r)] * x[(b, c)]).sum();
+            let value = m[(6 + r, 6 + c)] - coupling;
+            state.inertia[(r, c)] = value;
+            state.inertia[(c, r)] = value;
+        }
+    }
+    state.pinv.fill(0.0);
+    state.pinv_t.fill(0.0);
+    for r in 0..n {
+        for b in 0..6 {
+            state.pinv[(r, b)] = -x[(b, r)];
+            state.pinv_t[(b, r)] = -x[(b, r)];
+        }
+        state.pinv[(r, 6 + r)] = 1.0;
+        state.pinv_t[(6 + r, r)] = 1.0;
+    }
+    let (g, h) = (&data.gravity_torques, &data.nonlinear_effects);
+    for r in 0..n {
+        let (mut gr, mut hr) = (g[6 + r], h[6 + r]);
+        for b in 0..6 {
+            gr -= x[(b, r)] * g[b];
+            hr -= x[(b, r)] * h[b];
+        }
+        state.gravity_force[r] = gr;
+        // A posture's bias acceleration J̇ v is zero.
+        state.nonlinear_force[r] = hr;
+    }
+    state.jacobian_t.tr_copy_from(&state.jacobian);
+    Ok(())
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
 /// Task position error `x̃ = x_ref − x` and velocity error `x̃̇ = ẋ_ref − J v`, at index `r`.

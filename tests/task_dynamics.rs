@@ -1,0 +1,87 @@
+//! MPTC task dynamics (eq. 15) against a dense oracle on every free-floating fixture robot:
+//! `Λ = (J M⁻¹ Jᵀ)⁻¹`, `T = Λ J M⁻¹`, `T τ_g`, `T h − Λ J̇ v`, with `M⁻¹` from nalgebra's LU —
+//! for the closed-form posture over every joint and for the general (sparse-solve) path.
+
+mod common;
+
+use common::{fixture, load_fixture_model, FIXTURE_ROBOTS};
+use nalgebra::DMatrix;
+use rand::rngs::StdRng;
+use rand::SeedableRng;
+use saffron::multibody::{self as mb, Data, Model};
+use saffron::tasks::mptc::update_task_dynamics;
+use saffron::tasks::{update_dynamics, Task, TaskState};
+
+fn check(model: &Model, task: &Task, label: &str) -> f64 {
+    let mut rng = StdRng::seed_from_u64(5);
+    let mut data = Data::new(model);
+    let mut state = TaskState::new(model, task);
+    let mut worst: f64 = 0.0;
+    for _ in 0..4 {
+        let q = mb::random_configuration(model, &mut rng);
+        let v = mb::random_tangent(model, &mut rng, 1.0);
+        update_dynamics(model, &mut data, q.as_slice(), v.as_slice());
+        task.update_kinematics(model, &data, q.as_slice(), v.as_slice(), &mut state);
+        update_task_dynamics(model, &data, &mut state).unwrap();
+        let minv = data.mass_matrix.clone().lu().try_inverse().unwrap();
+        let j = &state.jacobian;
+        let lambda = (j * &minv * j.transpose()).try_inverse().unwrap();
+        let t: DMatrix<f64> = &lambda * j * &minv;
+        let gravity = &t * &data.gravity_torques;
+        let nonlinear = &t * &data.nonlinear_effects - &lambda * &state.bias;
+        let rel = |a: &DMatrix<f64>, b: &DMatrix<f64>| (a - b).amax() / b.amax().max(1e-3);
+        let errors = [
+            rel(&state.inertia, &lambda),
+            rel(&state.pinv, &t),
+            rel(&state.pinv_t, &t.transpose()),
+            rel(
+                &DMatrix::from_column_slice(gravity.len(), 1, state.gravity_force.as_slice()),
+                &DMatrix::from_column_slice(gravity.len(), 1, gravity.as_slice()),
+            ),
+            rel(
+                &DMatrix::from_column_slice(nonlinear.len(), 1, state.nonlinear_force.as_slice()),
+                &DMatrix::from_column_slice(nonlinear.len(), 1, nonlinear.as_slice()),
+            ),
+        ];
+        worst = errors.iter().fold(worst, |w, e| w.max(*e));
+    }
+    eprintln!("{label}: worst relative error {worst:.2e}");
+    worst
+}
+
+#[test]
+fn task_inertia_and_pseudo_inverse_match_the_dense_oracle() {
+    let biped = saffron::multibody::load_urdf(
+        common::repo_path("models/biped.urdf"),
+        saffron::multibody::Root::FreeFlyer,
+    )
+    .unwrap();
+    let models = FIXTURE_ROBOTS
+        .iter()
+        .map(|robot| (robot.to_string(), load_fixture_model(&fixture(robot))))
+        .chain(std::iter::once(("biped".to_string(), biped)));
+    for (robot, model) in models {
+        if !model.is_floating() {
+            continue;
+        }
+        let joints: Vec<&str> = model
+            .joints
+            .iter()
+            .skip(1)
+            .map(|j| j.name.as_str())
+            .collect();
+        let full = Task::joint_posture(&model, &joints).unwrap();
+        assert!(check(&model, &full, &format!("{robot} full posture")) < 1e-9);
+        let partial = Task::joint_posture(&model, &joints[1..]).unwrap();
+        assert!(check(&model, &partial, &format!("{robot} partial posture")) < 1e-9);
+        let frame = model.frames.last().unwrap().name.clone();
+        let relative = Task::relative_com_to_frame(&model, &frame, &[0, 1, 2]).unwrap();
+        assert!(
+            check(
+                &model,
+                &relative,
+                &format!("{robot} relative CoM-to-{frame}")
+            ) < 1e-9
+        );
+    }
+}

@@ -27,9 +27,9 @@ pub struct RobustnessArgs {
     /// A whole-body scenario whose ground breaks away (e.g. scenarios/biped_fall.toml).
     scenario: PathBuf,
     /// Drop heights, m.
-    #[arg(long, value_delimiter = ',', default_value = "0.05,0.1,0.2,0.4,0.8")]
+    #[arg(long, value_delimiter = ',', default_value = "0,0.05,0.1,0.2,0.4,0.8")]
     drops: Vec<f64>,
-    /// Random initial perturbations per drop height.
+    /// Random initial perturbations per drop height (each drop also runs once unperturbed).
     #[arg(long, default_value_t = 10)]
     trials: usize,
     /// Seed of the perturbations.
@@ -150,8 +150,13 @@ pub fn run(args: &RobustnessArgs) -> Result<String, String> {
     let mut rng = StdRng::seed_from_u64(args.seed);
     let mut trials = Vec::new();
     for (drop, &height) in args.drops.iter().enumerate() {
-        for index in 0..args.trials {
-            let p = perturbation(&mut rng, &joints);
+        // Trial 0 is the unperturbed run; trials 1..=N are perturbed.
+        for index in 0..=args.trials {
+            let p = if index == 0 {
+                Perturbation::default()
+            } else {
+                perturbation(&mut rng, &joints)
+            };
             for (controller, &kind) in CONTROLLERS.iter().enumerate() {
                 let mut scenario = base.clone();
                 scenario.ground = Some((breaks_at, height));
@@ -171,6 +176,7 @@ pub fn run(args: &RobustnessArgs) -> Result<String, String> {
         "drop,trial,controller,stands_again,rel_error_last_s,tilt_deg_last_s,min_feet_last_s\n",
     );
     let mut table = BTreeMap::new();
+    let mut nominal = BTreeMap::new();
     for (trial, o) in trials.iter().zip(&outcomes) {
         let kind = CONTROLLERS[trial.controller];
         let _ = writeln!(
@@ -184,9 +190,13 @@ pub fn run(args: &RobustnessArgs) -> Result<String, String> {
             o.tilt_deg,
             o.feet
         );
-        *table
-            .entry((trial.drop, trial.controller))
-            .or_insert(0usize) += usize::from(o.stands_again);
+        if trial.index == 0 {
+            nominal.insert((trial.drop, trial.controller), o.stands_again);
+        } else {
+            *table
+                .entry((trial.drop, trial.controller))
+                .or_insert(0usize) += usize::from(o.stands_again);
+        }
     }
     if let Some(path) = &args.csv {
         write_atomically(path, |tmp| {
@@ -200,14 +210,20 @@ pub fn run(args: &RobustnessArgs) -> Result<String, String> {
         write_atomically(path, |tmp| plot(tmp, &args.drops, &share, &name))?;
     }
     let mut text = format!(
-        "{name}: share of {} perturbed trials that stand again after the ground breaks at {breaks_at} s\n\n",
+        "{name}: stands again after the ground breaks at {breaks_at} s — unperturbed run, and share of {} perturbed trials\n\n",
         args.trials
     );
-    text += "| drop [m] | rcf | absolute-com |\n|---|---|---|\n";
+    text += "| drop [m] | rcf unperturbed | rcf perturbed | absolute-com unperturbed | absolute-com perturbed |\n|---|---|---|---|---|\n";
     for (i, d) in args.drops.iter().enumerate() {
         let cell = |c: usize| {
             let n = table.get(&(i, c)).copied().unwrap_or(0);
-            format!("{n}/{} ({:.0} %)", args.trials, 100.0 * share(i, c))
+            let yes = nominal.get(&(i, c)).copied().unwrap_or(false);
+            format!(
+                "{} | {n}/{} ({:.0} %)",
+                if yes { "yes" } else { "no" },
+                args.trials,
+                100.0 * share(i, c)
+            )
         };
         let _ = writeln!(text, "| {d} | {} | {} |", cell(0), cell(1));
     }

@@ -342,7 +342,7 @@ fn robustness_benchmark_prints_the_table_and_writes_csv_and_plot() {
         String::from_utf8_lossy(&out.stderr)
     );
     assert!(
-        stdout.contains("| drop [m] | rcf | absolute-com |"),
+        stdout.contains("| drop [m] | rcf unperturbed | rcf perturbed |"),
         "{stdout}"
     );
     let rows: Vec<String> = std::fs::read_to_string(&csv)
@@ -350,9 +350,18 @@ fn robustness_benchmark_prints_the_table_and_writes_csv_and_plot() {
         .lines()
         .map(String::from)
         .collect();
-    assert_eq!(rows.len(), 3, "header + one trial per controller: {rows:?}");
-    assert!(rows[1].starts_with("0.1,0,rcf,"));
+    assert_eq!(
+        rows.len(),
+        5,
+        "header + unperturbed and perturbed per controller: {rows:?}"
+    );
+    assert!(
+        rows[1].starts_with("0.1,0,rcf,true,"),
+        "unperturbed RCF stands: {}",
+        rows[1]
+    );
     assert!(rows[2].starts_with("0.1,0,absolute-com,"));
+    assert!(rows[3].starts_with("0.1,1,rcf,"));
     assert!(std::fs::read_to_string(&svg).unwrap().contains("<svg"));
 }
 

@@ -27,7 +27,7 @@ use crate::task_force::{
 };
 use nalgebra::{DVector, Vector3};
 use saffron_multibody::{Data, Model};
-use saffron_tasks::{Task, TaskError, TaskGains, TaskReference};
+use saffron_tasks::{Task, TaskError, TaskGains, TaskKind, TaskReference};
 
 /// Which whole-body controller.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -289,6 +289,23 @@ impl WholeBodyController {
             initial,
             references,
         })
+    }
+
+    /// Moves the world-frame references of the absolute tasks (CoM, feet) by `delta`: where a
+    /// robot starts displaced as a whole, an absolute controller is told where its feet are, as
+    /// one would set a TSID controller's contact references. Relative tasks are unaffected.
+    pub fn shift_absolute_references(&mut self, delta: Vector3<f64>) {
+        for (k, (task, _)) in self.controller.tasks.iter().enumerate() {
+            if matches!(
+                task.kind,
+                TaskKind::CenterOfMass | TaskKind::FramePosition { .. }
+            ) {
+                for (row, &axis) in task.axes.iter().enumerate() {
+                    self.initial[k][row] += delta[axis];
+                    self.references[k].x[row] += delta[axis];
+                }
+            }
+        }
     }
 
     /// One control cycle; `com_offset` (with its first two derivatives) shifts the CoM

@@ -320,6 +320,14 @@ pub fn run_whole_body_with(
     )
     .map_err(|e| RunError::Controller(e.to_string()))?;
     let initial_relative = data.com - data.o_m_f[feet[0]].translation;
+    let nominal_stance = data.o_m_f[feet[0]].translation;
+    mb::forward_kinematics_positions(&model, &mut data, q.as_slice());
+    mb::update_frame_placements(&model, &mut data);
+    // Absolute references follow the stance foot's horizontal displacement (not its lift: the
+    // ground is where it was).
+    let mut displacement = data.o_m_f[feet[0]].translation - nominal_stance;
+    displacement.z = 0.0;
+    controller.shift_absolute_references(displacement);
     let foot_bodies: Vec<usize> = feet.iter().filter_map(|&f| model.frames[f].body).collect();
     let actuated = actuated_dofs(&model);
     let limits = effort_limits(&model);

@@ -1,0 +1,65 @@
+//! Criterion benchmarks of the whole-body controller cycle on the project's 31-DoF biped, over
+//! the states of its own scenarios (`scenarios/biped_fall.toml`: stance, fall, landing;
+//! `scenarios/biped_sine.toml`: standing with a CoM sine), RCF and absolute-com.
+//! `cargo bench --bench controller`. `saffron bench SCENARIO.toml` reports the same cycle with
+//! its phase breakdown.
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use nalgebra::DVector;
+use saffron::control::whole_body::{WholeBodyController, WholeBodyKind};
+use saffron::multibody::{Data, Model};
+use saffron::sim::whole_body_run::{com_offset, run_whole_body_with, setup};
+use saffron::sim::whole_body_scenario::WholeBodyScenario;
+use std::hint::black_box;
+
+type States = Vec<(f64, DVector<f64>, DVector<f64>)>;
+
+fn scenario(file: &str) -> (WholeBodyScenario, Model, DVector<f64>, States) {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(file);
+    let scenario = WholeBodyScenario::load(&path).expect("scenario loads");
+    let mut states = Vec::new();
+    run_whole_body_with(&scenario, |t, q, v| states.push((t, q.clone(), v.clone())))
+        .expect("scenario runs");
+    let initial = setup(&scenario).expect("scenario sets up");
+    (scenario, initial.model, initial.q_nominal, states)
+}
+
+fn cycles(c: &mut Criterion) {
+    for (file, label) in [
+        ("scenarios/biped_fall.toml", "fall"),
+        ("scenarios/biped_sine.toml", "sine"),
+    ] {
+        let (mut scenario, model, q0, states) = scenario(file);
+        for kind in [WholeBodyKind::Rcf, WholeBodyKind::AbsoluteCom] {
+            scenario.controller = kind;
+            let mut data = Data::new(&model);
+            let zero = DVector::zeros(model.nv);
+            let config = scenario.controller_config();
+            let mut controller = WholeBodyController::new(
+                &model,
+                &mut data,
+                &config,
+                kind,
+                q0.as_slice(),
+                zero.as_slice(),
+            )
+            .expect("controller builds");
+            let mut i = 0;
+            c.bench_function(&format!("biped_{label}_{}_cycle", kind.name()), |b| {
+                b.iter(|| {
+                    i = (i + 1) % states.len();
+                    let (t, q, v) = &states[i];
+                    let offset = com_offset(&scenario, *t);
+                    black_box(
+                        controller
+                            .compute(&model, &mut data, q.as_slice(), v.as_slice(), offset)
+                            .map(|tau| tau[0]),
+                    )
+                })
+            });
+        }
+    }
+}
+
+criterion_group!(benches, cycles);
+criterion_main!(benches);

@@ -122,26 +122,33 @@ fn frame(run: &SaffRun, rows: &[&SaffRow]) -> Frame {
         });
     }
     events.sort_by(|a, b| a.t.total_cmp(&b.t));
-    let mut airborne = Vec::new();
+    let airborne = airborne_intervals(rows.iter().map(|r| (r.t, !r.contact)), hi);
+    Frame {
+        t,
+        events,
+        airborne,
+    }
+}
+
+/// The `(start, end)` intervals of consecutive `(t, airborne)` samples that are airborne; an
+/// interval still open at the last sample ends at `end`.
+fn airborne_intervals(samples: impl Iterator<Item = (f64, bool)>, end: f64) -> Vec<(f64, f64)> {
+    let mut intervals = Vec::new();
     let mut start: Option<f64> = None;
-    for r in rows {
-        match (r.contact, start) {
-            (false, None) => start = Some(r.t),
-            (true, Some(s)) => {
-                airborne.push((s, r.t));
+    for (t, airborne) in samples {
+        match (airborne, start) {
+            (true, None) => start = Some(t),
+            (false, Some(s)) => {
+                intervals.push((s, t));
                 start = None;
             }
             _ => {}
         }
     }
     if let Some(s) = start {
-        airborne.push((s, hi));
+        intervals.push((s, end));
     }
-    Frame {
-        t,
-        events,
-        airborne,
-    }
+    intervals
 }
 
 /// The ground under the foot: height 0 until the ground breaks, then the foot height at the
@@ -252,21 +259,7 @@ pub fn plot_whole_body(run: &WholeBodyRun, title: &str, path: &Path) -> Result<(
             label: "landing",
         });
     }
-    let mut airborne = Vec::new();
-    let mut start: Option<f64> = None;
-    for r in &rows {
-        match (r.feet_in_contact == 0, start) {
-            (true, None) => start = Some(r.t),
-            (false, Some(s)) => {
-                airborne.push((s, r.t));
-                start = None;
-            }
-            _ => {}
-        }
-    }
-    if let Some(s) = start {
-        airborne.push((s, t.1));
-    }
+    let airborne = airborne_intervals(rows.iter().map(|r| (r.t, r.feet_in_contact == 0)), t.1);
     let frame = Frame {
         t,
         events,

@@ -100,19 +100,53 @@ pub fn run(args: &RunArgs) -> Result<String, CliError> {
         SaffScenario::load(&args.scenario).map_err(|e| CliError::Input(e.to_string()))?;
     let name = args.scenario.display().to_string();
     let run = run_saff(&scenario).map_err(|e| CliError::Input(format!("{name}: {e}")))?;
-    if let Some(path) = &args.csv {
-        write_csv(path, |out| run.write_csv(out)).map_err(CliError::Failed)?;
-    }
-    if let Some(path) = &args.plot {
-        let title = format!("{} — {}", name, scenario.controller.name());
-        write_atomically(path, |tmp| plot_saff(&run, &title, tmp)).map_err(CliError::Failed)?;
-    }
-    match &run.error {
-        Some(e) => Err(CliError::Failed(format!(
-            "{name}: simulation stopped at t = {} s: {e}",
-            run.rows.last().map_or(0.0, |r| r.t)
-        ))),
-        None => Ok(summary(&scenario, &run)),
+    let outputs = Outputs {
+        args,
+        name: &name,
+        controller: scenario.controller.name(),
+        stopped: run
+            .error
+            .as_deref()
+            .map(|e| (e, run.rows.last().map_or(0.0, |r| r.t))),
+    };
+    outputs.write(
+        |out| run.write_csv(out),
+        |title, tmp| plot_saff(&run, title, tmp),
+        || summary(&scenario, &run),
+    )
+}
+
+/// What every run writes: the CSV and plot asked for, then its summary, or its error if it
+/// stopped early (the outputs are kept up to there).
+struct Outputs<'a> {
+    args: &'a RunArgs,
+    name: &'a str,
+    controller: &'a str,
+    /// The error and the last time reached, for a run that stopped early.
+    stopped: Option<(&'a str, f64)>,
+}
+
+impl Outputs<'_> {
+    fn write(
+        &self,
+        csv: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> std::io::Result<()>,
+        plot: impl FnOnce(&str, &Path) -> Result<(), String>,
+        summary: impl FnOnce() -> String,
+    ) -> Result<String, CliError> {
+        if let Some(path) = &self.args.csv {
+            write_csv(path, csv).map_err(CliError::Failed)?;
+        }
+        if let Some(path) = &self.args.plot {
+            let title = format!("{} — {}", self.name, self.controller);
+            write_atomically(path, |tmp| plot(&title, tmp)).map_err(CliError::Failed)?;
+        }
+        match self.stopped {
+            Some((e, t)) => Err(CliError::Failed(format!(
+                "{}: simulation stopped at t = {t} s: {e}",
+                self.name
+            ))),
+            None => Ok(summary()),
+        }
     }
 }
 
@@ -122,21 +156,20 @@ fn run_whole_body_scenario(args: &RunArgs) -> Result<String, CliError> {
         WholeBodyScenario::load(&args.scenario).map_err(|e| CliError::Input(e.to_string()))?;
     let name = args.scenario.display().to_string();
     let run = run_whole_body(&scenario).map_err(|e| CliError::Input(format!("{name}: {e}")))?;
-    if let Some(path) = &args.csv {
-        write_csv(path, |out| run.write_csv(out)).map_err(CliError::Failed)?;
-    }
-    if let Some(path) = &args.plot {
-        let title = format!("{} — {}", name, scenario.controller.name());
-        write_atomically(path, |tmp| plot_whole_body(&run, &title, tmp))
-            .map_err(CliError::Failed)?;
-    }
-    match &run.error {
-        Some(e) => Err(CliError::Failed(format!(
-            "{name}: simulation stopped at t = {} s: {e}",
-            run.rows.last().map_or(0.0, |r| r.t)
-        ))),
-        None => Ok(whole_body_summary(&scenario, &run)),
-    }
+    let outputs = Outputs {
+        args,
+        name: &name,
+        controller: scenario.controller.name(),
+        stopped: run
+            .error
+            .as_deref()
+            .map(|e| (e, run.rows.last().map_or(0.0, |r| r.t))),
+    };
+    outputs.write(
+        |out| run.write_csv(out),
+        |title, tmp| plot_whole_body(&run, title, tmp),
+        || whole_body_summary(&scenario, &run),
+    )
 }
 
 fn whole_body_summary(scenario: &WholeBodyScenario, run: &WholeBodyRun) -> String {

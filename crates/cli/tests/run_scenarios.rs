@@ -33,13 +33,14 @@ z_r = 1.0
 z_r = 0.9
 "#;
 
-#[test]
-fn shipped_fall_scenario_writes_csv_and_plot() {
-    let dir = out_dir("fall");
-    let (csv, svg) = (dir.join("fall.csv"), dir.join("fall.svg"));
+/// `saffron run` of a shipped scenario with CSV and plot into a fresh directory; asserts success
+/// and returns stdout, the CSV text and the SVG text.
+fn run_shipped(name: &str, scenario: &str) -> (String, String, String) {
+    let dir = out_dir(name);
+    let (csv, svg) = (dir.join("out.csv"), dir.join("out.svg"));
     let out = saffron(&[
         "run",
-        &repo("scenarios/saff_fall.toml"),
+        &repo(scenario),
         "--csv",
         csv.to_str().unwrap(),
         "--plot",
@@ -51,7 +52,16 @@ fn shipped_fall_scenario_writes_csv_and_plot() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let text = std::fs::read_to_string(&csv).unwrap();
+    (
+        String::from_utf8_lossy(&out.stdout).to_string(),
+        std::fs::read_to_string(&csv).unwrap(),
+        std::fs::read_to_string(&svg).unwrap(),
+    )
+}
+
+#[test]
+fn shipped_fall_scenario_writes_csv_and_plot() {
+    let (stdout, text, svg_text) = run_shipped("fall", "scenarios/saff_fall.toml");
     let mut lines = text.lines();
     assert_eq!(
         lines.next(),
@@ -67,9 +77,7 @@ fn shipped_fall_scenario_writes_csv_and_plot() {
         rows.iter().any(|r| r[10] == 0.0) && rows[3000][10] == 1.0,
         "contact lost and regained"
     );
-    let svg_text = std::fs::read_to_string(&svg).unwrap();
     assert!(svg_text.starts_with("<svg") && svg_text.len() > 10_000);
-    let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(stdout.contains("landing at 1.6"), "{stdout}");
 }
 
@@ -273,23 +281,7 @@ fn bad_whole_body_scenarios_are_rejected_with_one_line_and_no_output() {
 
 #[test]
 fn shipped_whole_body_scenario_writes_the_issue_columns_and_a_plot() {
-    let dir = out_dir("biped_sine");
-    let (csv, svg) = (dir.join("sine.csv"), dir.join("sine.svg"));
-    let out = saffron(&[
-        "run",
-        &repo("scenarios/biped_sine.toml"),
-        "--csv",
-        csv.to_str().unwrap(),
-        "--plot",
-        svg.to_str().unwrap(),
-    ]);
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let text = std::fs::read_to_string(&csv).unwrap();
+    let (_, text, svg) = run_shipped("biped_sine", "scenarios/biped_sine.toml");
     let header = text.lines().next().unwrap();
     for column in [
         "t",
@@ -314,7 +306,6 @@ fn shipped_whole_body_scenario_writes_the_issue_columns_and_a_plot() {
         text.lines().skip(1).all(|l| l.contains(",ok,")),
         "qp ok on firm ground"
     );
-    let svg = std::fs::read_to_string(&svg).unwrap();
     assert!(svg.contains("Relative CoM-to-stance-foot error"));
 }
 

@@ -6,7 +6,7 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::DVector;
-use saffron::control::whole_body::{WholeBodyController, WholeBodyKind};
+use saffron::control::whole_body::{WholeBodyConfig, WholeBodyController, WholeBodyKind};
 use saffron::multibody::{Data, Model};
 use saffron::sim::whole_body_run::{com_offset, run_whole_body_with, setup};
 use saffron::sim::whole_body_scenario::WholeBodyScenario;
@@ -14,14 +14,23 @@ use std::hint::black_box;
 
 type States = Vec<(f64, DVector<f64>, DVector<f64>)>;
 
-fn scenario(file: &str) -> (WholeBodyScenario, Model, DVector<f64>, States) {
+fn scenario(
+    file: &str,
+) -> (
+    WholeBodyScenario,
+    Model,
+    DVector<f64>,
+    States,
+    WholeBodyConfig,
+) {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(file);
     let scenario = WholeBodyScenario::load(&path).expect("scenario loads");
     let mut states = Vec::new();
     run_whole_body_with(&scenario, |t, q, v| states.push((t, q.clone(), v.clone())))
         .expect("scenario runs");
     let initial = setup(&scenario).expect("scenario sets up");
-    (scenario, initial.model, initial.q_nominal, states)
+    let config = initial.controller_config(&scenario);
+    (scenario, initial.model, initial.q_nominal, states, config)
 }
 
 fn cycles(c: &mut Criterion) {
@@ -29,12 +38,11 @@ fn cycles(c: &mut Criterion) {
         ("scenarios/biped_fall.toml", "fall"),
         ("scenarios/biped_sine.toml", "sine"),
     ] {
-        let (mut scenario, model, q0, states) = scenario(file);
+        let (mut scenario, model, q0, states, config) = scenario(file);
         for kind in [WholeBodyKind::Rcf, WholeBodyKind::AbsoluteCom] {
             scenario.controller = kind;
             let mut data = Data::new(&model);
             let zero = DVector::zeros(model.nv);
-            let config = scenario.controller_config();
             let mut controller = WholeBodyController::new(
                 &model,
                 &mut data,

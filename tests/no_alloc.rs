@@ -132,7 +132,7 @@ fn algorithms_and_control_cycles_allocate_nothing() {
     let setup = whole_body_run::setup(&scenario).unwrap();
     let biped = &setup.model;
     let mut data = Data::new(biped);
-    let config = scenario.controller_config();
+    let config = setup.controller_config(&scenario);
     let (q, v) = (setup.q.as_slice(), setup.v.as_slice());
     let mut controller =
         WholeBodyController::new(biped, &mut data, &config, WholeBodyKind::Rcf, q, v).unwrap();

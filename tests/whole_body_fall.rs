@@ -91,3 +91,57 @@ fn rcf_tracks_a_com_sine_while_standing() {
     assert!(amplitude > 0.025, "the CoM actually sways: {amplitude}");
     assert!(tilt < 10.0);
 }
+
+#[test]
+fn feet_given_at_the_ankle_with_a_sole_offset_are_the_same_robot() {
+    // The biped's sole frames sit 8 cm below the ankle-roll links: naming the ankle links with
+    // that sole offset must give the same contact frames, hence the same run.
+    let path = repo_path("scenarios/biped_sine.toml");
+    let mut soles = WholeBodyScenario::load(&path).unwrap();
+    soles.duration = 0.5;
+    let mut ankles = soles.clone();
+    ankles.feet = vec![
+        "left_ankle_roll_link".into(),
+        "right_ankle_roll_link".into(),
+    ];
+    ankles.sole_offset = [0.0, 0.0, -0.08];
+    let (a, b) = (
+        run_whole_body(&soles).unwrap(),
+        run_whole_body(&ankles).unwrap(),
+    );
+    assert_eq!(a.rows.len(), b.rows.len());
+    let worst = a
+        .rows
+        .iter()
+        .zip(&b.rows)
+        .map(|(x, y)| {
+            (x.com - y.com)
+                .amax()
+                .max((x.rel_error - y.rel_error).abs())
+        })
+        .fold(0.0, f64::max);
+    eprintln!("ankle frames + sole offset vs sole frames: {worst:.2e} m");
+    assert!(worst < 1e-9, "{worst}");
+    assert!(b.rows.iter().skip(50).all(|r| r.feet_in_contact == 2));
+}
+
+/// The G1 is not tuned: it lands and stays upright on both feet, but keeps swaying ≈ 2 cm, so it
+/// misses the biped's 1 cm "stands again" criterion; this test asserts what it does reach.
+#[test]
+fn a_real_robot_unitree_g1_lands_and_stays_upright_on_both_feet() {
+    let run = run("scenarios/g1_fall.toml", None);
+    let last = run.rows.last().unwrap();
+    let settled: Vec<_> = run.rows.iter().filter(|r| r.t > last.t - 1.0).collect();
+    let rel = settled.iter().map(|r| r.rel_error).fold(0.0, f64::max);
+    let tilt = settled.iter().map(|r| tilt_deg(r)).fold(0.0, f64::max);
+    let worst_tau = run.rows.iter().map(|r| r.max_tau_ratio).fold(0.0, f64::max);
+    eprintln!(
+        "G1 0.2 m: landing {:?}, last second: rel error ≤ {rel:.4} m, tilt ≤ {tilt:.2}°",
+        run.landing
+    );
+    assert!(run.landing.is_some());
+    assert!(worst_tau <= 1.0 + 1e-6);
+    assert!(settled.iter().all(|r| r.feet_in_contact == 2));
+    assert!(rel < 0.03, "relative error after landing {rel}");
+    assert!(tilt < 10.0, "trunk tilt after landing {tilt}°");
+}

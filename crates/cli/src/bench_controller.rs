@@ -66,7 +66,7 @@ pub fn run(
     let initial = setup(&scenario).map_err(|e| format!("{name}: {e}"))?;
     let model = &initial.model;
     let mut data = Data::new(model);
-    let config = scenario.controller_config();
+    let config = initial.controller_config(&scenario);
     let zero = DVector::zeros(model.nv);
     let (q0, v0) = (initial.q_nominal.as_slice(), zero.as_slice());
     let mut controller =

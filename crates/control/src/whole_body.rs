@@ -29,6 +29,10 @@ use nalgebra::{DVector, Vector3};
 use saffron_multibody::{Data, Model};
 use saffron_tasks::{Task, TaskError, TaskGains, TaskKind, TaskReference};
 
+/// `D_i ≤ DAMPING_CAP · λ_i / dt`: below the explicit limit `2 λ/dt` of one row, with room for
+/// the coupling between rows (a hand's fingers on its wrist).
+const DAMPING_CAP: f64 = 0.3;
+
 /// Which whole-body controller.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum WholeBodyKind {
@@ -275,7 +279,7 @@ impl WholeBodyController {
                 let lambda = 1.0 / inverse_inertia[(i, i)];
                 let stiffness = plan.stiffness[i].min(lambda * (0.3 / dt).powi(2));
                 gains.stiffness[i] = stiffness;
-                gains.damping[i] = plan.damping[i].min(lambda / dt);
+                gains.damping[i] = plan.damping[i].min(DAMPING_CAP * lambda / dt);
             }
         }
         let initial: Vec<DVector<f64>> = states.iter().map(|s| s.x.clone()).collect();

@@ -175,6 +175,20 @@ impl Model {
         self.joints.iter().position(|j| j.name == name)
     }
 
+    /// Adds a frame rigidly attached to frame `parent` at `offset` (in `parent`'s axes), e.g. a
+    /// sole centre below an ankle link; returns its index. Frames are part of the model: add
+    /// them before creating a [`crate::Data`].
+    pub fn add_frame(&mut self, name: &str, parent: usize, offset: &Se3) -> usize {
+        let parent = &self.frames[parent];
+        let frame = Frame {
+            name: name.to_string(),
+            body: parent.body,
+            placement: parent.placement.compose(offset),
+        };
+        self.frames.push(frame);
+        self.frames.len() - 1
+    }
+
     pub fn frame_id(&self, name: &str) -> Option<usize> {
         self.frames.iter().position(|f| f.name == name)
     }

@@ -9,7 +9,7 @@ use crate::whole_body_scenario::WholeBodyScenario;
 use nalgebra::{DVector, Matrix3, UnitQuaternion, Vector3};
 use saffron_control::effort_limits;
 use saffron_control::task_force::actuated_dofs;
-use saffron_control::whole_body::WholeBodyController;
+use saffron_control::whole_body::{WholeBodyConfig, WholeBodyController};
 use saffron_multibody::{self as mb, load_urdf, Data, Model, Root};
 use saffron_qp::QpStatus;
 use std::collections::BTreeMap;
@@ -123,6 +123,8 @@ const SOLE_THICKNESS: f64 = 0.02;
 /// contact shapes of a scenario.
 pub struct Setup {
     pub model: Model,
+    /// The contact frames' names (the feet, or their sole centres with `sole_offset`).
+    pub contact_frames: Vec<String>,
     /// The unperturbed initial configuration: the controller's references come from it.
     pub q_nominal: DVector<f64>,
     /// The perturbed initial state the simulation starts from.
@@ -166,6 +168,16 @@ fn lowest_frame_height(model: &Model, q: &DVector<f64>) -> f64 {
         .fold(f64::INFINITY, f64::min)
 }
 
+impl Setup {
+    /// The whole-body controller's configuration: the scenario's, on these contact frames.
+    pub fn controller_config(&self, scenario: &WholeBodyScenario) -> WholeBodyConfig {
+        WholeBodyConfig {
+            feet: self.contact_frames.clone(),
+            ..scenario.controller_config()
+        }
+    }
+}
+
 fn joint_index(model: &Model, name: &str) -> Option<usize> {
     model
         .joint_id(name)
@@ -174,9 +186,9 @@ fn joint_index(model: &Model, name: &str) -> Option<usize> {
 
 pub fn setup(scenario: &WholeBodyScenario) -> Result<Setup, RunError> {
     let path = &scenario.model;
-    let model = load_urdf(path, Root::FreeFlyer).map_err(|e| RunError::Model(e.to_string()))?;
+    let mut model = load_urdf(path, Root::FreeFlyer).map_err(|e| RunError::Model(e.to_string()))?;
     let name = path.display();
-    let feet = scenario
+    let named_feet: Vec<usize> = scenario
         .feet
         .iter()
         .map(|f| {
@@ -185,6 +197,21 @@ pub fn setup(scenario: &WholeBodyScenario) -> Result<Setup, RunError> {
             })
         })
         .collect::<Result<Vec<_>, _>>()?;
+    // The contact frames: the feet themselves, or sole centres at the offset below them.
+    let offset = Vector3::from(scenario.sole_offset);
+    let (feet, contact_frames): (Vec<usize>, Vec<String>) = if offset == Vector3::zeros() {
+        (named_feet, scenario.feet.clone())
+    } else {
+        let placement = saffron_multibody::spatial::Se3::new(Matrix3::identity(), offset);
+        named_feet
+            .iter()
+            .zip(&scenario.feet)
+            .map(|(&f, name)| {
+                let sole = format!("{name}_sole_centre");
+                (model.add_frame(&sole, f, &placement), sole)
+            })
+            .unzip()
+    };
     let mut nominal = model.neutral();
     let posture = ("robot.initial_posture", &scenario.initial_posture);
     add_joint_angles(&model, &mut nominal, posture)?;
@@ -227,6 +254,7 @@ pub fn setup(scenario: &WholeBodyScenario) -> Result<Setup, RunError> {
     }
     Ok(Setup {
         model,
+        contact_frames,
         q_nominal: nominal,
         q,
         v,
@@ -287,14 +315,17 @@ pub fn run_whole_body_with(
     scenario: &WholeBodyScenario,
     mut visit: impl FnMut(f64, &DVector<f64>, &DVector<f64>),
 ) -> Result<WholeBodyRun, RunError> {
+    let setup = setup(scenario)?;
+    let config = setup.controller_config(scenario);
     let Setup {
         model,
+        contact_frames: _,
         q_nominal,
         q,
         v,
         shapes,
         feet,
-    } = setup(scenario)?;
+    } = setup;
     let options = RapierOptions {
         dt: scenario.dt,
         friction: scenario.friction,
@@ -308,7 +339,6 @@ pub fn run_whole_body_with(
     let mut sim = RapierSim::new(&model, &options)?;
     sim.set_state(q.as_slice(), v.as_slice())?;
     let mut data = Data::new(&model);
-    let config = scenario.controller_config();
     let zero = DVector::zeros(model.nv);
     let mut controller = WholeBodyController::new(
         &model,

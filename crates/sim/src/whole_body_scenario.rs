@@ -11,6 +11,7 @@
 //! [robot]
 //! feet = ["left_sole", "right_sole"]     # contact frames; the first is the stance foot
 //! sole = { length = 0.20, width = 0.12 } # rectangle centred on each foot frame
+//! sole_offset = [0.0, 0.0, 0.0]          # sole centre in the foot frame (for ankle-frame feet)
 //! friction = 0.8
 //! trunk = "pelvis"                       # default: the root link
 //! [robot.initial_posture]                # joint name (or name without "_joint") = angle
@@ -71,6 +72,8 @@ fn default_dt() -> f64 {
 struct RobotTable {
     feet: Vec<String>,
     sole: Sole,
+    #[serde(default)]
+    sole_offset: [f64; 3],
     #[serde(default = "default_friction")]
     friction: f64,
     trunk: Option<String>,
@@ -183,6 +186,8 @@ pub struct WholeBodyScenario {
     pub dt: f64,
     pub feet: Vec<String>,
     pub sole: Sole,
+    /// Sole centre in each foot frame, m (zero when the foot frames are at the soles).
+    pub sole_offset: [f64; 3],
     pub friction: f64,
     pub trunk: Option<String>,
     /// Joint name (as written in the file) → angle, rad.
@@ -267,6 +272,9 @@ impl WholeBodyScenario {
                 "dt = {dt} is longer than duration = {duration}"
             )));
         }
+        if file.robot.sole_offset.iter().any(|x| !x.is_finite()) {
+            return Err(err("[robot] sole_offset must be finite".into()));
+        }
         if file.robot.feet.is_empty() {
             return Err(err("[robot] feet must name at least one foot frame".into()));
         }
@@ -335,6 +343,7 @@ impl WholeBodyScenario {
             dt,
             feet: file.robot.feet,
             sole,
+            sole_offset: file.robot.sole_offset,
             friction: positive("[robot] friction", file.robot.friction)?,
             trunk: file.robot.trunk,
             initial_posture: file.robot.initial_posture,

@@ -17,7 +17,7 @@
 //! drags the posture with it (the paper's eqs. 53–55, in 3D).
 //!
 //! Gains are capped per task row by the free-floating task inertia `λ_i = 1/(J M⁻¹ Jᵀ)_ii` at
-//! the initial state (`K_i ≤ λ_i (0.3/dt)²`, `D_i ≤ λ_i/dt`): in flight a relative task moves
+//! the initial state (`K_i ≤ λ_i (0.3/dt)²`, `D_i ≤ damping_cap · λ_i/dt`): in flight a relative task moves
 //! only the light limb at its end, and a stiffness or damping that is fine for the whole
 //! robot in stance would make the sampled loop unstable there.
 
@@ -28,10 +28,6 @@ use crate::task_force::{
 use nalgebra::{DVector, Vector3};
 use saffron_multibody::{Data, Model};
 use saffron_tasks::{Task, TaskError, TaskGains, TaskKind, TaskReference};
-
-/// `D_i ≤ DAMPING_CAP · λ_i / dt`: below the explicit limit `2 λ/dt` of one row, with room for
-/// the coupling between rows (a hand's fingers on its wrist).
-const DAMPING_CAP: f64 = 0.3;
 
 /// Which whole-body controller.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -78,6 +74,10 @@ pub struct WholeBodyGains {
     pub posture_damping: f64,
     /// Weight of the posture task in the allocation (the others weigh 1).
     pub posture_weight: f64,
+    /// Damping cap `D_i ≤ damping_cap · λ_i / dt` per task row (1: the limit of one row is
+    /// `2 λ/dt`). Robots with chains of very light links, whose rows couple strongly (the G1's
+    /// fingers on its wrists), need less: at 1 the G1's hand chatters, at 0.3 it does not.
+    pub damping_cap: f64,
 }
 
 impl Default for WholeBodyGains {
@@ -92,6 +92,7 @@ impl Default for WholeBodyGains {
             posture_stiffness: 200.0,
             posture_damping: 20.0,
             posture_weight: 1e-2,
+            damping_cap: 1.0,
         }
     }
 }
@@ -279,7 +280,7 @@ impl WholeBodyController {
                 let lambda = 1.0 / inverse_inertia[(i, i)];
                 let stiffness = plan.stiffness[i].min(lambda * (0.3 / dt).powi(2));
                 gains.stiffness[i] = stiffness;
-                gains.damping[i] = plan.damping[i].min(DAMPING_CAP * lambda / dt);
+                gains.damping[i] = plan.damping[i].min(config.gains.damping_cap * lambda / dt);
             }
         }
         let initial: Vec<DVector<f64>> = states.iter().map(|s| s.x.clone()).collect();

@@ -19,6 +19,7 @@
 //! [controller]
 //! kind = "rcf"                           # or "absolute-com"
 //! com_stiffness = 20000.0                # optional gains, see WholeBodyGains
+//! damping_cap = 1.0                      # D ≤ damping_cap · λ/dt per task row
 //! [reference]
 //! com_sine = { axis = "y", amplitude = 0.03, frequency = 0.5 }
 //! [ground]
@@ -106,6 +107,7 @@ struct ControllerTable {
     orientation_damping: Option<f64>,
     posture_stiffness: Option<f64>,
     posture_damping: Option<f64>,
+    damping_cap: Option<f64>,
     posture_weight: Option<f64>,
 }
 
@@ -367,7 +369,7 @@ fn gains(
 ) -> Result<WholeBodyGains, ScenarioError> {
     let mut g = WholeBodyGains::default();
     let [horizontal, vertical] = &mut g.com_damping;
-    let fields: [(&str, Option<f64>, &mut f64); 10] = [
+    let fields: [(&str, Option<f64>, &mut f64); 11] = [
         ("com_stiffness", table.com_stiffness, &mut g.com_stiffness),
         (
             "com_damping_horizontal",
@@ -406,6 +408,7 @@ fn gains(
             table.posture_weight,
             &mut g.posture_weight,
         ),
+        ("damping_cap", table.damping_cap, &mut g.damping_cap),
     ];
     for (key, value, slot) in fields {
         if let Some(v) = value {

@@ -6,31 +6,22 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::DVector;
-use saffron::control::whole_body::{WholeBodyConfig, WholeBodyController, WholeBodyKind};
-use saffron::multibody::{Data, Model};
-use saffron::sim::whole_body_run::{com_offset, run_whole_body_with, setup};
+use saffron::control::whole_body::WholeBodyKind;
+use saffron::multibody::Data;
+use saffron::sim::whole_body_run::{com_offset, run_whole_body_with, setup, Setup};
 use saffron::sim::whole_body_scenario::WholeBodyScenario;
 use std::hint::black_box;
 
 type States = Vec<(f64, DVector<f64>, DVector<f64>)>;
 
-fn scenario(
-    file: &str,
-) -> (
-    WholeBodyScenario,
-    Model,
-    DVector<f64>,
-    States,
-    WholeBodyConfig,
-) {
+fn scenario(file: &str) -> (WholeBodyScenario, Setup, States) {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(file);
     let scenario = WholeBodyScenario::load(&path).expect("scenario loads");
     let mut states = Vec::new();
     run_whole_body_with(&scenario, |t, q, v| states.push((t, q.clone(), v.clone())))
         .expect("scenario runs");
     let initial = setup(&scenario).expect("scenario sets up");
-    let config = initial.controller_config(&scenario);
-    (scenario, initial.model, initial.q_nominal, states, config)
+    (scenario, initial, states)
 }
 
 fn cycles(c: &mut Criterion) {
@@ -38,20 +29,14 @@ fn cycles(c: &mut Criterion) {
         ("scenarios/biped_fall.toml", "fall"),
         ("scenarios/biped_sine.toml", "sine"),
     ] {
-        let (mut scenario, model, q0, states, config) = scenario(file);
+        let (mut scenario, initial, states) = scenario(file);
+        let model = &initial.model;
         for kind in [WholeBodyKind::Rcf, WholeBodyKind::AbsoluteCom] {
             scenario.controller = kind;
-            let mut data = Data::new(&model);
-            let zero = DVector::zeros(model.nv);
-            let mut controller = WholeBodyController::new(
-                &model,
-                &mut data,
-                &config,
-                kind,
-                q0.as_slice(),
-                zero.as_slice(),
-            )
-            .expect("controller builds");
+            let mut data = Data::new(model);
+            let mut controller = initial
+                .controller(&scenario, kind, &mut data)
+                .expect("controller builds");
             let mut i = 0;
             c.bench_function(&format!("biped_{label}_{}_cycle", kind.name()), |b| {
                 b.iter(|| {
@@ -60,7 +45,7 @@ fn cycles(c: &mut Criterion) {
                     let offset = com_offset(&scenario, *t);
                     black_box(
                         controller
-                            .compute(&model, &mut data, q.as_slice(), v.as_slice(), offset)
+                            .compute(model, &mut data, q.as_slice(), v.as_slice(), offset)
                             .map(|tau| tau[0]),
                     )
                 })

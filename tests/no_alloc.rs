@@ -11,7 +11,7 @@ use nalgebra::Vector3;
 use rand::rngs::StdRng;
 use rand::SeedableRng;
 use saffron::control::saff::{RelativeReference, SaffController, SaffControllerKind, SaffGains};
-use saffron::control::whole_body::{WholeBodyController, WholeBodyKind};
+use saffron::control::whole_body::WholeBodyKind;
 use saffron::multibody::{self as mb, load_urdf, Data, Root};
 use saffron::sim::whole_body_run;
 use saffron::sim::whole_body_scenario::WholeBodyScenario;
@@ -132,10 +132,10 @@ fn algorithms_and_control_cycles_allocate_nothing() {
     let setup = whole_body_run::setup(&scenario).unwrap();
     let biped = &setup.model;
     let mut data = Data::new(biped);
-    let config = setup.controller_config(&scenario);
     let (q, v) = (setup.q.as_slice(), setup.v.as_slice());
-    let mut controller =
-        WholeBodyController::new(biped, &mut data, &config, WholeBodyKind::Rcf, q, v).unwrap();
+    let mut controller = setup
+        .controller(&scenario, WholeBodyKind::Rcf, &mut data)
+        .unwrap();
     let offset = [
         Vector3::new(0.0, 0.01, 0.0),
         Vector3::zeros(),

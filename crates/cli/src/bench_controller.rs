@@ -5,7 +5,6 @@
 //! (`tools/pinocchio-bench`) times `computeAllTerms` on the same URDF in the same run.
 
 use nalgebra::DVector;
-use saffron_control::whole_body::WholeBodyController;
 use saffron_multibody::Data;
 use saffron_qp::QpStatus;
 use saffron_sim::whole_body_run::{com_offset, run_whole_body_with, setup};
@@ -66,12 +65,9 @@ pub fn run(
     let initial = setup(&scenario).map_err(|e| format!("{name}: {e}"))?;
     let model = &initial.model;
     let mut data = Data::new(model);
-    let config = initial.controller_config(&scenario);
-    let zero = DVector::zeros(model.nv);
-    let (q0, v0) = (initial.q_nominal.as_slice(), zero.as_slice());
-    let mut controller =
-        WholeBodyController::new(model, &mut data, &config, scenario.controller, q0, v0)
-            .map_err(|e| format!("{name}: {e}"))?;
+    let mut controller = initial
+        .controller(&scenario, scenario.controller, &mut data)
+        .map_err(|e| format!("{name}: {e}"))?;
     let mut cycles = Vec::with_capacity(states.len() * rounds);
     let mut phases = [Vec::new(), Vec::new(), Vec::new()];
     let mut paths = [0usize; 3];

@@ -9,7 +9,7 @@ use crate::whole_body_scenario::WholeBodyScenario;
 use nalgebra::{DVector, Matrix3, UnitQuaternion, Vector3};
 use saffron_control::effort_limits;
 use saffron_control::task_force::actuated_dofs;
-use saffron_control::whole_body::{WholeBodyConfig, WholeBodyController};
+use saffron_control::whole_body::{WholeBodyConfig, WholeBodyController, WholeBodyKind};
 use saffron_multibody::{self as mb, load_urdf, Data, Model, Root};
 use saffron_qp::QpStatus;
 use std::collections::BTreeMap;
@@ -176,6 +176,34 @@ impl Setup {
             ..scenario.controller_config()
         }
     }
+
+    /// The scenario's controller of kind `kind`, built at the unperturbed state at rest (its
+    /// references and gain caps come from there). Absolute references then follow the stance
+    /// foot's horizontal displacement in the perturbed initial state (not its lift: the
+    /// ground is where it was). Leaves `data` at the nominal state.
+    pub fn controller(
+        &self,
+        scenario: &WholeBodyScenario,
+        kind: WholeBodyKind,
+        data: &mut Data,
+    ) -> Result<WholeBodyController, RunError> {
+        let model = &self.model;
+        let stance = self.feet[0];
+        let rest = DVector::zeros(model.nv);
+        let config = self.controller_config(scenario);
+        let q = self.q_nominal.as_slice();
+        let mut controller =
+            WholeBodyController::new(model, data, &config, kind, q, rest.as_slice())
+                .map_err(|e| RunError::Controller(e.to_string()))?;
+        let nominal_stance = data.o_m_f[stance].translation;
+        let mut perturbed = Data::new(model);
+        mb::forward_kinematics_positions(model, &mut perturbed, self.q.as_slice());
+        mb::update_frame_placements(model, &mut perturbed);
+        let mut displacement = perturbed.o_m_f[stance].translation - nominal_stance;
+        displacement.z = 0.0;
+        controller.shift_absolute_references(displacement);
+        Ok(controller)
+    }
 }
 
 fn joint_index(model: &Model, name: &str) -> Option<usize> {
@@ -316,16 +344,7 @@ pub fn run_whole_body_with(
     mut visit: impl FnMut(f64, &DVector<f64>, &DVector<f64>),
 ) -> Result<WholeBodyRun, RunError> {
     let setup = setup(scenario)?;
-    let config = setup.controller_config(scenario);
-    let Setup {
-        model,
-        contact_frames: _,
-        q_nominal,
-        q,
-        v,
-        shapes,
-        feet,
-    } = setup;
+    let (model, feet) = (&setup.model, &setup.feet);
     let options = RapierOptions {
         dt: scenario.dt,
         friction: scenario.friction,
@@ -333,34 +352,17 @@ pub fn run_whole_body_with(
             breaks_at: scenario.ground.map(|g| g.0),
             drop: scenario.ground.map_or(0.0, |g| g.1),
         }),
-        contact_shapes: shapes,
+        contact_shapes: setup.shapes.clone(),
         ..RapierOptions::default()
     };
-    let mut sim = RapierSim::new(&model, &options)?;
-    sim.set_state(q.as_slice(), v.as_slice())?;
-    let mut data = Data::new(&model);
-    let zero = DVector::zeros(model.nv);
-    let mut controller = WholeBodyController::new(
-        &model,
-        &mut data,
-        &config,
-        scenario.controller,
-        q_nominal.as_slice(),
-        zero.as_slice(),
-    )
-    .map_err(|e| RunError::Controller(e.to_string()))?;
+    let mut sim = RapierSim::new(model, &options)?;
+    sim.set_state(setup.q.as_slice(), setup.v.as_slice())?;
+    let mut data = Data::new(model);
+    let mut controller = setup.controller(scenario, scenario.controller, &mut data)?;
     let initial_relative = data.com - data.o_m_f[feet[0]].translation;
-    let nominal_stance = data.o_m_f[feet[0]].translation;
-    mb::forward_kinematics_positions(&model, &mut data, q.as_slice());
-    mb::update_frame_placements(&model, &mut data);
-    // Absolute references follow the stance foot's horizontal displacement (not its lift: the
-    // ground is where it was).
-    let mut displacement = data.o_m_f[feet[0]].translation - nominal_stance;
-    displacement.z = 0.0;
-    controller.shift_absolute_references(displacement);
     let foot_bodies: Vec<usize> = feet.iter().filter_map(|&f| model.frames[f].body).collect();
-    let actuated = actuated_dofs(&model);
-    let limits = effort_limits(&model);
+    let actuated = actuated_dofs(model);
+    let limits = effort_limits(model);
     let mut tau_full = vec![0.0; model.nv];
     let mut torques = DVector::zeros(actuated.len());
     let mut run = WholeBodyRun {
@@ -375,7 +377,7 @@ pub fn run_whole_body_with(
         visit(t, q, v);
         let offset = com_offset(scenario, t);
         let start = Instant::now();
-        let result = controller.compute(&model, &mut data, q.as_slice(), v.as_slice(), offset);
+        let result = controller.compute(model, &mut data, q.as_slice(), v.as_slice(), offset);
         let cycle_us = start.elapsed().as_secs_f64() * 1e6;
         match result {
             Ok(tau) => torques.copy_from(tau),

@@ -144,6 +144,14 @@ impl Allocator {
         if !data.has_shape(&self.shape) || !data.is_valid() {
             return Err("data does not match the shape or has invalid values".into());
         }
+        self.load_rows(data);
+        self.ensure_hessian(data);
+        self.build_solver(data)
+    }
+
+    /// Takes this cycle's rows: S = W^½A (stored as the closed form needs it) and W^½b; the
+    /// Hessian is stale until [`Self::ensure_hessian`].
+    fn load_rows(&mut self, data: &QpData) {
         sqrt_weighted(
             &data.a,
             &data.b,
@@ -153,8 +161,6 @@ impl Allocator {
             &mut self.sb,
         );
         self.hess_current = false;
-        self.ensure_hessian(data);
-        self.build_solver(data)
     }
 
     /// Forms H = SᵀS + εI and r = SᵀW^½b from this cycle's S (once per cycle).
@@ -244,15 +250,7 @@ impl Allocator {
             return self.fail(data, FailureReason::InvalidData, false);
         }
 
-        sqrt_weighted(
-            &data.a,
-            &data.b,
-            &data.weights,
-            self.row_form,
-            &mut self.s,
-            &mut self.sb,
-        );
-        self.hess_current = false;
+        self.load_rows(data);
         let positive_definite = self.compute_closed_form(data);
         if !positive_definite {
             self.stats.not_positive_definite += 1;

@@ -110,10 +110,10 @@ fn max_abs_difference(a: &[Vec<f64>], b: &[Vec<f64>]) -> f64 {
         .fold(0.0, f64::max)
 }
 
-/// Every recorded coordinate within 1e-9 (m, rad, m/s, rad/s). The patch only reorders sums of
-/// the mass matrices (relative rounding 1e-16); amplified over 300 steps of a tumbling and of a
-/// collapsing robot this measured at most MEASURED (see the printout). A mass-matrix term
-/// dropped or counted twice moves these states by 1e-3 or more within the first steps.
+/// Every recorded coordinate within 1e-11 (m, rad, m/s, rad/s). The patch only reorders sums of
+/// the mass matrices (relative rounding 1e-16); over 300 steps of a tumbling and of a collapsing
+/// robot this measured 5e-15 in q and 5e-14 in v. Leaving out the implicit integrator's
+/// `h (gyroscopic + Coriolis)` term, the smallest one, moves the states by 6e-6 and 2e-4.
 #[test]
 fn patched_rapier_reproduces_the_published_trajectories() {
     let cases = cases();
@@ -138,6 +138,6 @@ fn patched_rapier_reproduces_the_published_trajectories() {
         let moved = max_abs_difference(&expected.q[..1], &expected.q[expected.q.len() - 1..]);
         println!("{name}: max |Δq| = {dq:.2e}, max |Δv| = {dv:.2e} (the robot moved {moved:.2})");
         assert!(moved > 0.05, "{name}: the case must move the robot");
-        assert!(dq <= 1e-9 && dv <= 1e-9, "{name}: Δq {dq:e}, Δv {dv:e}");
+        assert!(dq <= 1e-11 && dv <= 1e-11, "{name}: Δq {dq:e}, Δv {dv:e}");
     }
 }

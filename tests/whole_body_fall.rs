@@ -145,3 +145,27 @@ fn a_real_robot_unitree_g1_lands_and_stays_upright_on_both_feet() {
     assert!(rel < 0.03, "relative error after landing {rel}");
     assert!(tilt < 10.0, "trunk tilt after landing {tilt}°");
 }
+
+/// The scenario's `substeps` reaches rapier: the first 0.3 s of standing with one substep and
+/// with rapier's default four are different simulations of the same stance (both stand).
+#[test]
+fn scenario_substeps_reach_rapier() {
+    let com_heights = |substeps: usize| {
+        let mut scenario =
+            WholeBodyScenario::load(&repo_path("scenarios/biped_fall.toml")).unwrap();
+        scenario.duration = 0.3;
+        scenario.substeps = substeps;
+        let run = run_whole_body(&scenario).unwrap();
+        assert!(run.error.is_none(), "{substeps} substeps: {:?}", run.error);
+        run.rows.iter().map(|r| r.com.z).collect::<Vec<_>>()
+    };
+    let (four, one) = (com_heights(4), com_heights(1));
+    let difference = four
+        .iter()
+        .zip(&one)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    eprintln!("max |Δ com_z| between 4 and 1 substeps over 0.3 s: {difference:.3e} m");
+    assert!(difference > 1e-6, "substeps ignored: {difference}");
+    assert!(difference < 1e-2, "both stand: {difference}");
+}

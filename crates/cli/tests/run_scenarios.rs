@@ -185,6 +185,30 @@ fn bad_scenarios_are_rejected_with_one_line_and_no_output() {
         &["duration"],
     );
     assert_rejected("not_toml", "model = ", &["line 1"]);
+    assert_rejected(
+        "substeps_exact",
+        &GOOD.replace(
+            "simulator = \"exact\"",
+            "simulator = \"exact\"\nsubsteps = 2",
+        ),
+        &["substeps = 2", "rapier"],
+    );
+    assert_rejected(
+        "substeps_zero",
+        &GOOD.replace(
+            "simulator = \"exact\"",
+            "simulator = \"rapier\"\nsubsteps = 0",
+        ),
+        &["substeps = 0", "1 to 64"],
+    );
+    assert_rejected(
+        "substeps_fraction",
+        &GOOD.replace(
+            "simulator = \"exact\"",
+            "simulator = \"rapier\"\nsubsteps = 2.5",
+        ),
+        &["substeps"],
+    );
 }
 
 #[test]
@@ -276,6 +300,11 @@ fn bad_whole_body_scenarios_are_rejected_with_one_line_and_no_output() {
         "wb_negative_gain",
         &whole_body("com_stiffness = -1.0", ""),
         &["com_stiffness"],
+    );
+    assert_rejected(
+        "wb_too_many_substeps",
+        &whole_body("", "").replace("duration = 0.05", "duration = 0.05\nsubsteps = 1000"),
+        &["substeps = 1000"],
     );
 }
 

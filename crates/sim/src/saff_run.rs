@@ -303,6 +303,7 @@ impl Controlled {
                 Vector3::new(0.0, 0.0, half.z),
                 half,
             )],
+            substeps: scenario.substeps,
             ..RapierOptions::default()
         };
         let mut sim = RapierSim::new(&self.model, &options)?;

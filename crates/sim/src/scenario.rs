@@ -4,6 +4,7 @@
 //! ```toml
 //! model = "saff"            # built-in SAFF, or a URDF path (relative to the scenario file)
 //! simulator = "exact"      # or "rapier"
+//! substeps = 4              # rapier only: substeps per step (default 4, rapier's own)
 //! duration = 3.0
 //! dt = 0.001
 //! [saff]
@@ -44,6 +45,7 @@ struct ScenarioFile {
     model: String,
     #[serde(default = "default_simulator")]
     simulator: String,
+    substeps: Option<i64>,
     duration: f64,
     #[serde(default = "default_dt")]
     dt: f64,
@@ -179,6 +181,8 @@ pub struct SaffScenario {
     pub ground: Option<(f64, f64)>,
     /// Coulomb friction of the ground (rapier only).
     pub friction: f64,
+    /// Rapier substeps per step (rapier only).
+    pub substeps: usize,
 }
 
 fn positive(path: &Path, key: &str, value: f64) -> Result<f64, ScenarioError> {
@@ -200,6 +204,33 @@ fn finite(path: &Path, key: &str, value: f64) -> Result<f64, ScenarioError> {
             path: path.into(),
             message: format!("{key} = {value} must be finite"),
         })
+    }
+}
+
+/// Largest `substeps` a scenario may ask for: beyond it a step costs more than a millisecond of
+/// the biped's dynamics without the contacts getting any stiffer.
+pub const MAX_SUBSTEPS: i64 = 64;
+
+/// The `substeps` key: rapier's substeps per step, 1 to [`MAX_SUBSTEPS`]; only with the rapier
+/// simulator; default [`crate::rapier::DEFAULT_SUBSTEPS`].
+pub(crate) fn rapier_substeps(
+    path: &Path,
+    rapier: bool,
+    substeps: Option<i64>,
+) -> Result<usize, ScenarioError> {
+    let error = |message: String| ScenarioError {
+        path: path.into(),
+        message,
+    };
+    match substeps {
+        None => Ok(crate::rapier::DEFAULT_SUBSTEPS),
+        Some(n) if !rapier => Err(error(format!(
+            "substeps = {n}: only the rapier simulator takes substeps"
+        ))),
+        Some(n) if (1..=MAX_SUBSTEPS).contains(&n) => Ok(n as usize),
+        Some(n) => Err(error(format!(
+            "substeps = {n} must be an integer from 1 to {MAX_SUBSTEPS}"
+        ))),
     }
 }
 
@@ -316,9 +347,11 @@ impl SaffScenario {
             }
             None => (None, 0.8),
         };
+        let substeps = rapier_substeps(path, simulator == Simulator::Rapier, file.substeps)?;
         Ok(SaffScenario {
             model,
             simulator,
+            substeps,
             duration,
             dt,
             m_trunk: positive(path, "[saff] m_trunk", saff.m_trunk)?,

@@ -353,6 +353,7 @@ pub fn run_whole_body_with(
             drop: scenario.ground.map_or(0.0, |g| g.1),
         }),
         contact_shapes: setup.shapes.clone(),
+        substeps: scenario.substeps,
         ..RapierOptions::default()
     };
     let mut sim = RapierSim::new(model, &options)?;

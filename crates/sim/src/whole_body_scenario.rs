@@ -6,6 +6,7 @@
 //! model = "../models/biped.urdf"        # relative to this file
 //! root = "free-flyer"
 //! simulator = "rapier"
+//! substeps = 4                          # rapier substeps per step (default 4, rapier's own)
 //! duration = 4.0
 //! dt = 0.001
 //! [robot]
@@ -46,6 +47,7 @@ struct File {
     root: String,
     #[serde(default = "rapier")]
     simulator: String,
+    substeps: Option<i64>,
     duration: f64,
     #[serde(default = "default_dt")]
     dt: f64,
@@ -186,6 +188,8 @@ pub struct WholeBodyScenario {
     pub model: PathBuf,
     pub duration: f64,
     pub dt: f64,
+    /// Rapier substeps per step.
+    pub substeps: usize,
     pub feet: Vec<String>,
     pub sole: Sole,
     /// Sole centre in each foot frame, m (zero when the foot frames are at the soles).
@@ -343,6 +347,7 @@ impl WholeBodyScenario {
             model,
             duration,
             dt,
+            substeps: crate::scenario::rapier_substeps(path, true, file.substeps)?,
             feet: file.robot.feet,
             sole,
             sole_offset: file.robot.sole_offset,

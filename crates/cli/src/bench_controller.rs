@@ -1,7 +1,8 @@
 //! `saffron bench SCENARIO.toml`: the whole-body controller's cycle over the states of its own
 //! scenario (the scenario is simulated once in rapier and every step's state replayed), with the
 //! time split into the multibody pass, the tasks and the allocation QP, and how often each
-//! allocation path ran. With `--pinocchio BIN` the Pinocchio reference benchmark
+//! allocation path ran, and the rapier step of that one simulation with the closed loop's
+//! real-time factor (controller + simulator). With `--pinocchio BIN` the Pinocchio reference benchmark
 //! (`tools/pinocchio-bench`) times `computeAllTerms` on the same URDF in the same run.
 
 use nalgebra::DVector;
@@ -102,6 +103,9 @@ pub fn run(
     let round2 = |x: f64| (x * 100.0).round() / 100.0;
     let median = round2(quantile(&cycles, 0.5));
     let p99 = round2(quantile(&cycles, 0.99));
+    let mut sim_steps: Vec<f64> = run.rows.iter().map(|r| r.sim_us).collect();
+    sim_steps.sort_by(f64::total_cmp);
+    let sim_median = round2(quantile(&sim_steps, 0.5));
     let pinocchio_us = pinocchio
         .map(|bin| pinocchio_all_terms_us(bin, &scenario.model))
         .transpose()?;
@@ -126,6 +130,12 @@ pub fn run(
             "qp": round2(quantile(&phases[2], 0.99)),
         },
         "qp_paths": { "closed_form": paths[0], "clarabel": paths[1], "failed": paths[2] },
+        "simulation": {
+            "substeps": scenario.substeps,
+            "rapier_step_median_us": sim_median,
+            "rapier_step_p99_us": round2(quantile(&sim_steps, 0.99)),
+            "closed_loop_real_time_factor": round2(run.real_time_factor(scenario.dt)),
+        },
         "pinocchio_compute_all_terms_us": pinocchio_us.map(round2),
         "cycle_median_over_compute_all_terms": pinocchio_us.map(|p| round2(median / p)),
     });
@@ -147,8 +157,13 @@ pub fn run(
         out["breakdown_median_us"]["qp"]
     );
     text += &format!(
-        "allocation paths: closed form {}, clarabel {}, failed {}",
+        "allocation paths: closed form {}, clarabel {}, failed {}\n",
         paths[0], paths[1], paths[2]
+    );
+    text += &format!(
+        "simulation (the scenario's run): rapier step median {sim_median} µs with {} substeps, closed loop {:.2}× real time",
+        scenario.substeps,
+        run.real_time_factor(scenario.dt)
     );
     if let Some(p) = pinocchio_us {
         text += &format!(

@@ -204,10 +204,18 @@ fn whole_body_summary(scenario: &WholeBodyScenario, run: &WholeBodyRun) -> Strin
         text,
         "allocation: closed form {closed}, clarabel {clarabel}, failed {failed} cycles"
     );
-    let mut cycles: Vec<f64> = run.rows.iter().map(|r| r.cycle_us).collect();
-    cycles.sort_by(f64::total_cmp);
-    if let Some(median) = cycles.get(cycles.len() / 2) {
-        let _ = writeln!(text, "controller cycle median {median:.1} µs");
+    let median = |of: fn(&WholeBodyRow) -> f64| {
+        let mut samples: Vec<f64> = run.rows.iter().map(of).collect();
+        samples.sort_by(f64::total_cmp);
+        samples.get(samples.len() / 2).copied()
+    };
+    if let (Some(cycle), Some(step)) = (median(|r| r.cycle_us), median(|r| r.sim_us)) {
+        let _ = writeln!(
+            text,
+            "controller cycle median {cycle:.1} µs, rapier step median {step:.1} µs ({} substeps): closed loop {:.2}× real time",
+            scenario.substeps,
+            run.real_time_factor(scenario.dt)
+        );
     }
     if let Some(r) = run.rows.last() {
         let _ = write!(

@@ -432,4 +432,13 @@ fn controller_bench_reports_cycle_times_and_paths_as_json() {
         .map(|k| paths[k].as_u64().unwrap())
         .sum();
     assert_eq!(total, 4001);
+    let sim = &v["simulation"];
+    assert_eq!(sim["substeps"], 4, "{sim}");
+    let step = sim["rapier_step_median_us"].as_f64().unwrap();
+    assert!(
+        step > 0.0 && sim["rapier_step_p99_us"].as_f64().unwrap() >= step,
+        "{sim}"
+    );
+    let rtf = sim["closed_loop_real_time_factor"].as_f64().unwrap();
+    assert!(rtf > 0.0 && rtf.is_finite(), "{sim}");
 }

@@ -64,6 +64,9 @@ pub struct WholeBodyRow {
     pub qp_path: QpPath,
     /// Controller compute time of this step, µs.
     pub cycle_us: f64,
+    /// Wall time of the simulator's step from this state (torques in, rapier's step, state
+    /// out), µs; not in the CSV.
+    pub sim_us: f64,
 }
 
 /// The rows of a run and its events.
@@ -78,6 +81,13 @@ pub struct WholeBodyRun {
 }
 
 impl WholeBodyRun {
+    /// Simulated time over the wall time of its controller cycles and simulator steps: the
+    /// closed loop's real-time factor.
+    pub fn real_time_factor(&self, dt: f64) -> f64 {
+        let wall_us: f64 = self.rows.iter().map(|r| r.cycle_us + r.sim_us).sum();
+        self.rows.len() as f64 * dt * 1e6 / wall_us
+    }
+
     pub fn write_csv(&self, out: &mut impl Write) -> std::io::Result<()> {
         writeln!(out, "{CSV_HEADER}")?;
         for r in &self.rows {
@@ -414,11 +424,16 @@ pub fn run_whole_body_with(
             feet_in_contact,
             qp_path: QpPath::of(controller.controller.status()),
             cycle_us,
+            sim_us: 0.0,
         });
         for (i, &dof) in actuated.iter().enumerate() {
             tau_full[dof] = tau[i];
         }
+        let start = Instant::now();
         let stepped = sim.apply_joint_torques(&tau_full).and_then(|()| sim.step());
+        if let Some(row) = run.rows.last_mut() {
+            row.sim_us = start.elapsed().as_secs_f64() * 1e6;
+        }
         if let Err(e) = stepped {
             run.error = Some(e.to_string());
             break;

@@ -97,11 +97,12 @@ use thiserror::Error;
 pub const DEFAULT_DT: f64 = 1e-3;
 
 /// Default number of rapier substeps per step: rapier's own default `num_solver_iterations`.
-/// Each substep re-assembles and LU-factors the multibody's dense mass matrix, so the cost is
-/// linear in it (G1 humanoid, nv = 49: about 0.75 ms per substep here, 86 % of it in that
-/// assembly); the integration error is first order in the substep `dt / n`
-/// (`tests/rapier_free_fall.rs`), and contacts with the ground are soft constraints (rapier's
-/// `static_contact_softness`, 60 Hz, ζ = 10) re-solved at every substep.
+/// Each substep re-assembles the multibody's dense mass matrix and LU-factors it, so the cost is
+/// close to linear in them (the biped standing, nv = 31: 12.3× real time with 1 substep, 5.3×
+/// with 4; `vendor/rapier3d-f64/SAFFRON.md`); the integration error is first order in the
+/// substep `dt / n` (`tests/rapier_free_fall.rs`), and contacts with the ground are soft
+/// constraints (rapier's `static_contact_softness`, 60 Hz, ζ = 10) re-solved at every substep:
+/// the biped's 0.3 m landing needs at least 3.
 pub const DEFAULT_SUBSTEPS: usize = 4;
 
 /// Default Coulomb friction coefficient of the ground and the robot's contact shapes.

@@ -92,6 +92,40 @@ fn rcf_tracks_a_com_sine_while_standing() {
     assert!(tilt < 10.0);
 }
 
+/// Tracking the sine for 20 s (ten periods) does not pump the trunk: the pitch sway of the last
+/// 4 s is no larger than that of the first 4 s after the start. With the default posture
+/// damping (20) and this scenario's stiff CoM gain the sway grew until the biped fell at about
+/// 12 s (the scenario file has the measurements).
+#[test]
+fn rcf_tracks_the_com_sine_for_ten_periods_without_pumping_the_trunk() {
+    let mut scenario = WholeBodyScenario::load(&repo_path("scenarios/biped_sine.toml")).unwrap();
+    scenario.duration = 20.0;
+    let run = run_whole_body(&scenario).unwrap();
+    assert!(run.error.is_none(), "{:?}", run.error);
+    let max_pitch = |from: f64, to: f64| {
+        run.rows
+            .iter()
+            .filter(|r| r.t >= from && r.t < to)
+            .map(|r| r.base_pitch.abs().to_degrees())
+            .fold(0.0, f64::max)
+    };
+    let (early, late) = (max_pitch(0.0, 4.0), max_pitch(16.0, 20.1));
+    let last = run.rows.last().unwrap();
+    eprintln!(
+        "sine 20 s: max |pitch| {early:.2}° in 0–4 s, {late:.2}° in 16–20 s; final error {:.4} m",
+        last.rel_error
+    );
+    assert!(run
+        .rows
+        .iter()
+        .all(|r| r.feet_in_contact == 2 || r.t < 0.05));
+    assert!(
+        late <= early.max(1.0) * 1.5,
+        "the sway grows: {early}° → {late}°"
+    );
+    assert!(late < 3.0 && last.rel_error < 0.01);
+}
+
 #[test]
 fn feet_given_at_the_ankle_with_a_sole_offset_are_the_same_robot() {
     // The biped's sole frames sit 8 cm below the ankle-roll links: naming the ankle links with

@@ -2,7 +2,7 @@
 //! whole-body controller in the loop of rapier, one row per step from t = 0.
 
 use crate::rapier::{
-    collision_shapes_from_urdf, ContactShape, GroundSpec, RapierOptions, RapierSim,
+    collision_shapes_from_urdf, ContactShape, GroundSpec, RapierError, RapierOptions, RapierSim,
 };
 use crate::saff_run::RunError;
 use crate::whole_body_scenario::WholeBodyScenario;
@@ -179,6 +179,25 @@ fn lowest_frame_height(model: &Model, q: &DVector<f64>) -> f64 {
 }
 
 impl Setup {
+    /// The scenario's rapier simulation (step, substeps, ground, friction, contact shapes),
+    /// at the initial state.
+    pub fn simulator(&self, scenario: &WholeBodyScenario) -> Result<RapierSim, RapierError> {
+        let options = RapierOptions {
+            dt: scenario.dt,
+            friction: scenario.friction,
+            ground: Some(GroundSpec {
+                breaks_at: scenario.ground.map(|g| g.0),
+                drop: scenario.ground.map_or(0.0, |g| g.1),
+            }),
+            contact_shapes: self.shapes.clone(),
+            substeps: scenario.substeps,
+            ..RapierOptions::default()
+        };
+        let mut sim = RapierSim::new(&self.model, &options)?;
+        sim.set_state(self.q.as_slice(), self.v.as_slice())?;
+        Ok(sim)
+    }
+
     /// The whole-body controller's configuration: the scenario's, on these contact frames.
     pub fn controller_config(&self, scenario: &WholeBodyScenario) -> WholeBodyConfig {
         WholeBodyConfig {
@@ -355,19 +374,7 @@ pub fn run_whole_body_with(
 ) -> Result<WholeBodyRun, RunError> {
     let setup = setup(scenario)?;
     let (model, feet) = (&setup.model, &setup.feet);
-    let options = RapierOptions {
-        dt: scenario.dt,
-        friction: scenario.friction,
-        ground: Some(GroundSpec {
-            breaks_at: scenario.ground.map(|g| g.0),
-            drop: scenario.ground.map_or(0.0, |g| g.1),
-        }),
-        contact_shapes: setup.shapes.clone(),
-        substeps: scenario.substeps,
-        ..RapierOptions::default()
-    };
-    let mut sim = RapierSim::new(model, &options)?;
-    sim.set_state(setup.q.as_slice(), setup.v.as_slice())?;
+    let mut sim = setup.simulator(scenario)?;
     let mut data = Data::new(model);
     let mut controller = setup.controller(scenario, scenario.controller, &mut data)?;
     let initial_relative = data.com - data.o_m_f[feet[0]].translation;

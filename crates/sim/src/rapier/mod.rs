@@ -33,7 +33,9 @@
 //! # Integration (read from the source)
 //! One [`RapierSim::step`] of `dt` runs [`RapierOptions::substeps`] substeps of `h = dt / n`
 //! (rapier's `num_solver_iterations`). Each substep rebuilds the dense mass matrix and LU-factors
-//! it, computes free accelerations with the velocity-dependent terms linearly implicit
+//! `M + h C` (Saffron's vendored rapier assembles both from subtree terms and factors `M` itself
+//! once per step, for the constraints: `vendor/rapier3d-f64/SAFFRON.md`), computes free
+//! accelerations with the velocity-dependent terms linearly implicit
 //! (`(M + h C) Δv = h f`, with a fallback to the explicit form when that injects energy), solves
 //! contacts and joint constraints on velocities, then moves positions with the new velocities
 //! (`q ← q + h v⁺`; the root rotates by `exp(h ω) R`): a semi-implicit Euler in generalized

@@ -100,7 +100,7 @@ pub const DEFAULT_DT: f64 = 1e-3;
 
 /// Default number of rapier substeps per step: rapier's own default `num_solver_iterations`.
 /// Each substep re-assembles the multibody's dense mass matrix and LU-factors it, so the cost is
-/// close to linear in them (the biped standing, nv = 31: 12.3× real time with 1 substep, 5.3×
+/// close to linear in them (the biped standing, nv = 31: 12× real time with 1 substep, 5.2×
 /// with 4; `vendor/rapier3d-f64/SAFFRON.md`); the integration error is first order in the
 /// substep `dt / n` (`tests/rapier_free_fall.rs`), and contacts with the ground are soft
 /// constraints (rapier's `static_contact_softness`, 60 Hz, ζ = 10) re-solved at every substep:

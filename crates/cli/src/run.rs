@@ -100,15 +100,8 @@ pub fn run(args: &RunArgs) -> Result<String, CliError> {
         SaffScenario::load(&args.scenario).map_err(|e| CliError::Input(e.to_string()))?;
     let name = args.scenario.display().to_string();
     let run = run_saff(&scenario).map_err(|e| CliError::Input(format!("{name}: {e}")))?;
-    let outputs = Outputs {
-        args,
-        name: &name,
-        controller: scenario.controller.name(),
-        stopped: run
-            .error
-            .as_deref()
-            .map(|e| (e, run.rows.last().map_or(0.0, |r| r.t))),
-    };
+    let last_t = run.rows.last().map_or(0.0, |r| r.t);
+    let outputs = Outputs::new(args, &name, scenario.controller.name(), &run.error, last_t);
     outputs.write(
         |out| run.write_csv(out),
         |title, tmp| plot_saff(&run, title, tmp),
@@ -126,7 +119,23 @@ struct Outputs<'a> {
     stopped: Option<(&'a str, f64)>,
 }
 
-impl Outputs<'_> {
+impl<'a> Outputs<'a> {
+    /// The outputs of the run of `args`: `error` if it stopped early, after `last_t`.
+    fn new(
+        args: &'a RunArgs,
+        name: &'a str,
+        controller: &'a str,
+        error: &'a Option<String>,
+        last_t: f64,
+    ) -> Self {
+        Outputs {
+            args,
+            name,
+            controller,
+            stopped: error.as_deref().map(|e| (e, last_t)),
+        }
+    }
+
     fn write(
         &self,
         csv: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> std::io::Result<()>,
@@ -156,15 +165,8 @@ fn run_whole_body_scenario(args: &RunArgs) -> Result<String, CliError> {
         WholeBodyScenario::load(&args.scenario).map_err(|e| CliError::Input(e.to_string()))?;
     let name = args.scenario.display().to_string();
     let run = run_whole_body(&scenario).map_err(|e| CliError::Input(format!("{name}: {e}")))?;
-    let outputs = Outputs {
-        args,
-        name: &name,
-        controller: scenario.controller.name(),
-        stopped: run
-            .error
-            .as_deref()
-            .map(|e| (e, run.rows.last().map_or(0.0, |r| r.t))),
-    };
+    let last_t = run.rows.last().map_or(0.0, |r| r.t);
+    let outputs = Outputs::new(args, &name, scenario.controller.name(), &run.error, last_t);
     outputs.write(
         |out| run.write_csv(out),
         |title, tmp| plot_whole_body(&run, title, tmp),

@@ -64,12 +64,7 @@ fn task_inertia_and_pseudo_inverse_match_the_dense_oracle() {
         if !model.is_floating() {
             continue;
         }
-        let joints: Vec<&str> = model
-            .joints
-            .iter()
-            .skip(1)
-            .map(|j| j.name.as_str())
-            .collect();
+        let joints = common::joints_below_root(&model);
         let full = Task::joint_posture(&model, &joints).unwrap();
         assert!(check(&model, &full, &format!("{robot} full posture")) < 1e-9);
         let partial = Task::joint_posture(&model, &joints[1..]).unwrap();

@@ -35,12 +35,7 @@ fn standing(model: &Model) -> (DVector<f64>, DVector<f64>) {
 }
 
 fn controller(model: &Model) -> TaskForceController {
-    let joints: Vec<&str> = model
-        .joints
-        .iter()
-        .skip(1)
-        .map(|j| j.name.as_str())
-        .collect();
+    let joints = common::joints_below_root(model);
     let tasks = vec![
         (
             Task::relative_com_to_frame(model, "left_sole", &[0, 1, 2]).unwrap(),

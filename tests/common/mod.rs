@@ -10,6 +10,16 @@ pub fn repo_path(relative: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join(relative)
 }
 
+/// The names of every joint but the root: the joints a posture task over the whole robot names.
+pub fn joints_below_root(model: &Model) -> Vec<&str> {
+    model
+        .joints
+        .iter()
+        .skip(1)
+        .map(|j| j.name.as_str())
+        .collect()
+}
+
 #[derive(Deserialize)]
 pub struct JointFixture {
     pub name: String,

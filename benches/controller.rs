@@ -17,10 +17,12 @@ type States = Vec<(f64, DVector<f64>, DVector<f64>)>;
 fn scenario(file: &str) -> (WholeBodyScenario, Setup, States) {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(file);
     let scenario = WholeBodyScenario::load(&path).expect("scenario loads");
-    let mut states = Vec::new();
-    run_whole_body_with(&scenario, |t, q, v| states.push((t, q.clone(), v.clone())))
-        .expect("scenario runs");
     let initial = setup(&scenario).expect("scenario sets up");
+    let mut states = Vec::new();
+    run_whole_body_with(&scenario, &initial, |t, q, v| {
+        states.push((t, q.clone(), v.clone()))
+    })
+    .expect("scenario runs");
     (scenario, initial, states)
 }
 

@@ -54,16 +54,18 @@ pub fn run(
 ) -> Result<String, String> {
     let scenario = WholeBodyScenario::load(path).map_err(|e| e.to_string())?;
     let name = path.display();
+    let initial = setup(&scenario).map_err(|e| format!("{name}: {e}"))?;
     let mut states: Vec<(f64, DVector<f64>, DVector<f64>)> = Vec::new();
-    let run = run_whole_body_with(&scenario, |t, q, v| states.push((t, q.clone(), v.clone())))
-        .map_err(|e| format!("{name}: {e}"))?;
+    let run = run_whole_body_with(&scenario, &initial, |t, q, v| {
+        states.push((t, q.clone(), v.clone()))
+    })
+    .map_err(|e| format!("{name}: {e}"))?;
     if states.len() < 1000 {
         return Err(format!(
             "{name}: {} states; the benchmark needs at least 1000 (duration / dt)",
             states.len()
         ));
     }
-    let initial = setup(&scenario).map_err(|e| format!("{name}: {e}"))?;
     let model = &initial.model;
     let mut data = Data::new(model);
     let mut controller = initial

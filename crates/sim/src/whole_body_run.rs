@@ -363,16 +363,16 @@ pub fn com_offset(scenario: &WholeBodyScenario, t: f64) -> [Vector3<f64>; 3] {
 /// Runs a whole-body scenario in rapier. Errors before the first step (model, setup) are
 /// returned; a failure during the run stops it and is kept in [`WholeBodyRun::error`].
 pub fn run_whole_body(scenario: &WholeBodyScenario) -> Result<WholeBodyRun, RunError> {
-    run_whole_body_with(scenario, |_, _, _| {})
+    run_whole_body_with(scenario, &setup(scenario)?, |_, _, _| {})
 }
 
-/// [`run_whole_body`], handing every step's `(t, q, v)` to `visit` (e.g. to collect the
-/// states a controller benchmark replays).
+/// [`run_whole_body`] from the scenario's `setup`, handing every step's `(t, q, v)` to `visit`
+/// (e.g. to collect the states a controller benchmark replays with the same setup).
 pub fn run_whole_body_with(
     scenario: &WholeBodyScenario,
+    setup: &Setup,
     mut visit: impl FnMut(f64, &DVector<f64>, &DVector<f64>),
 ) -> Result<WholeBodyRun, RunError> {
-    let setup = setup(scenario)?;
     let (model, feet) = (&setup.model, &setup.feet);
     let mut sim = setup.simulator(scenario)?;
     let mut data = Data::new(model);

@@ -12,6 +12,36 @@ pub fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
     Matrix3::new(0.0, -v.z, v.y, v.z, 0.0, -v.x, -v.y, v.x, 0.0)
 }
 
+/// Rotation vector `θ u` of a rotation matrix, the logarithm map (Pinocchio's `log3`), for
+/// `θ ∈ [0, π]`. Robust where `acos((tr R − 1)/2)` is not: a product `R Rᵀ` rounded to a trace
+/// just above 3 gives NaN there (nalgebra's `Rotation3::scaled_axis`), here about zero.
+pub fn log3(r: &Matrix3<f64>) -> Vector3<f64> {
+    // R − Rᵀ = 2 sin θ [u]×, tr R = 1 + 2 cos θ.
+    let w = Vector3::new(
+        r[(2, 1)] - r[(1, 2)],
+        r[(0, 2)] - r[(2, 0)],
+        r[(1, 0)] - r[(0, 1)],
+    );
+    let sin = 0.5 * w.norm();
+    let cos = (0.5 * (r.trace() - 1.0)).clamp(-1.0, 1.0);
+    let theta = sin.atan2(cos);
+    if cos > 0.0 {
+        // θ < π/2: θ/sin θ is smooth (→ 1 at the identity).
+        let ratio = if sin < 1e-12 { 1.0 } else { theta / sin };
+        return 0.5 * ratio * w;
+    }
+    // Near π, sin θ loses the axis: take it from R + Rᵀ = 2 cos θ I + 2 (1 − cos θ) u uᵀ,
+    // along its largest diagonal entry, signed as the skew part (u · w ≥ 0).
+    let symmetric = (r + r.transpose() - 2.0 * cos * Matrix3::identity()) / (2.0 * (1.0 - cos));
+    let k = symmetric.diagonal().imax();
+    let mut axis: Vector3<f64> = symmetric.column(k).into();
+    axis /= symmetric[(k, k)].sqrt();
+    if axis.dot(&w) < 0.0 {
+        axis = -axis;
+    }
+    theta * axis
+}
+
 /// A rigid transform `aMb`: rotation and translation of frame `b` in frame `a`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Se3 {
@@ -446,6 +476,37 @@ impl std::ops::AddAssign for OriginInertia {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::f64::consts::PI;
+
+    #[test]
+    fn log3_inverts_the_exponential_from_zero_to_pi() {
+        let axis = Vector3::new(0.3, -0.8, 0.5).normalize();
+        for angle in [0.0, 1e-12, 1e-7, 0.3, 1.5, 2.9, PI - 1e-6, PI - 1e-10, PI] {
+            let r = Rotation3::from_scaled_axis(axis * angle);
+            let log = log3(r.matrix());
+            assert!((log - axis * angle).norm() < 1e-9, "angle {angle}: {log}");
+        }
+    }
+
+    #[test]
+    fn log3_of_a_nearly_identical_pair_is_small_not_nan() {
+        // `R_a R_bᵀ` of two frames 1e-9 rad apart, rounded: its trace can exceed 3 while its
+        // skew part is not zero, and nalgebra's `acos` then gives NaN.
+        let small = Rotation3::from_scaled_axis(Vector3::new(1e-9, -2e-9, 0.5e-9));
+        let mut nan_in_nalgebra = 0;
+        for i in 0..200 {
+            let angle = 0.05 * f64::from(i);
+            let base = Rotation3::from_scaled_axis(Vector3::new(0.6, 0.0, 0.8) * angle);
+            let relative = (base * small).matrix() * base.matrix().transpose();
+            let nalgebra = Rotation3::from_matrix_unchecked(relative).scaled_axis();
+            nan_in_nalgebra += usize::from(nalgebra.iter().any(|x| x.is_nan()));
+            assert!(log3(&relative).norm() < 1e-8);
+        }
+        assert!(
+            nan_in_nalgebra > 0,
+            "the rounding case this guards against did not occur"
+        );
+    }
 
     fn sample_se3() -> Se3 {
         Se3::from_xyz_rpy([0.3, -0.2, 1.1], [0.4, -0.7, 1.9])

@@ -1,8 +1,6 @@
 //! Task coordinates: `x`, `J` and `J̇v` of the paper's tasks (Sec. IV), for any model.
 
-use nalgebra::{
-    DMatrix, DVector, DVectorView, Dyn, Matrix, Matrix6xX, RawStorage, Rotation3, Vector3, U3,
-};
+use nalgebra::{DMatrix, DVector, DVectorView, Dyn, Matrix, Matrix6xX, RawStorage, Vector3, U3};
 use saffron_multibody::{self as mb, Data, JointKind, Model};
 use thiserror::Error;
 
@@ -266,8 +264,7 @@ impl Task {
                 add_frame_rotation(model, data, *frame, state, 1.0);
                 add_frame_rotation(model, data, *base, state, -1.0);
                 let relative = data.o_m_f[*frame].rotation * data.o_m_f[*base].rotation.transpose();
-                let axis_angle = Rotation3::from_matrix_unchecked(relative).scaled_axis();
-                state.x.copy_from(&axis_angle);
+                state.x.copy_from(&mb::spatial::log3(&relative));
             }
             TaskKind::FrameMotions { frames } => {
                 for (i, &frame) in frames.iter().enumerate() {

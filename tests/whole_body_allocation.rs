@@ -204,3 +204,22 @@ fn a_demand_beyond_friction_and_cop_is_cut_to_the_constraints() {
         .zip(limits.iter())
         .all(|(t, l)| t.abs() <= l * (1.0 + 1e-9)));
 }
+
+#[test]
+fn a_non_finite_state_or_reference_is_an_error_not_zero_torques() {
+    let model = biped();
+    let mut ctrl = controller(&model);
+    let mut data = Data::new(&model);
+    let (q, v) = standing(&model);
+    cycle(&model, &mut ctrl, Vector3::zeros());
+    let mut error = |q: &DVector<f64>, v: &DVector<f64>, offset: Vector3<f64>| {
+        let refs = references(&ctrl, offset);
+        let result = ctrl.compute(&model, &mut data, q.as_slice(), v.as_slice(), &refs);
+        result.map(|tau| tau.clone()).unwrap_err().to_string()
+    };
+    let nan = Vector3::new(f64::NAN, 0.0, 0.0);
+    assert_eq!(error(&q, &v, nan), "the reference of task 0 is not finite");
+    let mut bad_v = v.clone();
+    bad_v[7] = f64::INFINITY;
+    assert_eq!(error(&q, &bad_v, Vector3::zeros()), "v[7] is not finite");
+}

@@ -81,6 +81,34 @@ pub enum ControlError {
     SingularAllocation,
     #[error("expected {expected} references, got {got}")]
     References { expected: usize, got: usize },
+    #[error("{0} is not finite")]
+    NonFiniteInput(String),
+    #[error("the torque of DoF {dof} came out non-finite from a finite state and references")]
+    NonFiniteTorque { dof: usize },
+}
+
+/// A cycle's state and references must be finite: the allocation would answer NaN with its
+/// zero fallback, and the torques would hide why.
+fn check_finite_inputs(
+    q: &[f64],
+    v: &[f64],
+    references: &[TaskReference],
+) -> Result<(), ControlError> {
+    let first_bad = |name: &str, values: &[f64]| {
+        values
+            .iter()
+            .position(|value| !value.is_finite())
+            .map(|i| ControlError::NonFiniteInput(format!("{name}[{i}]")))
+    };
+    if let Some(error) = first_bad("q", q).or_else(|| first_bad("v", v)) {
+        return Err(error);
+    }
+    match references.iter().position(|r| !r.is_finite()) {
+        Some(task) => Err(ControlError::NonFiniteInput(format!(
+            "the reference of task {task}"
+        ))),
+        None => Ok(()),
+    }
 }
 
 /// DoFs driven by joint torques: every joint but a free-flyer root and joints whose URDF effort
@@ -318,6 +346,7 @@ impl TaskForceController {
                 got: references.len(),
             });
         }
+        check_finite_inputs(q, v, references)?;
         let passive = self.settings.feedback == Feedback::Passive;
         // Passive feedback: the allocation sees the robot at rest (gravity only).
         let dynamics_velocity = if passive { &self.zero_velocity[..] } else { v };
@@ -375,7 +404,12 @@ impl TaskForceController {
         }
         let na = self.actuated.len();
         self.torques.copy_from(&self.u.rows(0, na));
-        Ok(&self.torques)
+        match self.torques.iter().position(|t| !t.is_finite()) {
+            Some(i) => Err(ControlError::NonFiniteTorque {
+                dof: self.actuated[i],
+            }),
+            None => Ok(&self.torques),
+        }
     }
 
     /// Passive feedback: the total torque `τ_ff + τ_fb` clipped to the torque limits. The QP

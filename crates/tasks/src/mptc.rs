@@ -38,6 +38,13 @@ pub struct TaskReference {
 }
 
 impl TaskReference {
+    /// Whether `x`, `ẋ` and `ẍ` are all finite.
+    pub fn is_finite(&self) -> bool {
+        [&self.x, &self.xdot, &self.xddot]
+            .iter()
+            .all(|part| part.iter().all(|value| value.is_finite()))
+    }
+
     /// A constant reference (regulation).
     pub fn constant(x: DVector<f64>) -> TaskReference {
         let n = x.len();

@@ -215,7 +215,7 @@ fn a_non_finite_state_or_reference_is_an_error_not_zero_torques() {
     let mut error = |q: &DVector<f64>, v: &DVector<f64>, offset: Vector3<f64>| {
         let refs = references(&ctrl, offset);
         let result = ctrl.compute(&model, &mut data, q.as_slice(), v.as_slice(), &refs);
-        result.map(|tau| tau.clone()).unwrap_err().to_string()
+        result.cloned().unwrap_err().to_string()
     };
     let nan = Vector3::new(f64::NAN, 0.0, 0.0);
     assert_eq!(error(&q, &v, nan), "the reference of task 0 is not finite");

@@ -95,6 +95,21 @@ pub fn compute_frame_jacobian(
     frame_jacobian(model, data, frame_id, out);
 }
 
+/// Twist of a frame's origin, world-aligned `[linear; angular]`, from the body twists of the
+/// last [`crate::forward_kinematics_bias`] (`J v` without forming `J`).
+pub fn frame_velocity(model: &Model, data: &Data, frame_id: usize) -> Vector6<f64> {
+    let frame = &model.frames[frame_id];
+    let Some(body) = frame.body else {
+        return Vector6::zeros();
+    };
+    let v = frame.placement.act_inv_motion(&data.v[body]);
+    let rotation = frame_placement(data, frame.body, &frame.placement).rotation;
+    let (linear, angular) = (rotation * v.linear, rotation * v.angular);
+    Vector6::new(
+        linear.x, linear.y, linear.z, angular.x, angular.y, angular.z,
+    )
+}
+
 /// Bias acceleration `J̇ v` of a frame: classical acceleration of its origin with q̈ = 0,
 /// world-aligned axes, `[linear; angular]`. Needs [`crate::forward_kinematics_bias`] first.
 pub fn frame_bias_acceleration(model: &Model, data: &Data, frame_id: usize) -> Vector6<f64> {

@@ -41,6 +41,7 @@ pub use error::{ModelError, StateError};
 pub use integrate::integrate;
 pub use jacobian::{
     compute_frame_jacobian, compute_joint_jacobians, frame_bias_acceleration, frame_jacobian,
+    frame_velocity,
 };
 pub use joint::JointKind;
 pub use kinematics::{

@@ -1,6 +1,9 @@
 //! Task coordinates: `x`, `J` and `J̇v` of the paper's tasks (Sec. IV), for any model.
 
-use nalgebra::{DMatrix, DVector, DVectorView, Dyn, Matrix, Matrix6xX, RawStorage, Vector3, U3};
+use nalgebra::{
+    DMatrix, DVector, DVectorView, Dyn, Matrix, Matrix3xX, Matrix6xX, RawStorage, Vector3, Vector6,
+    U3,
+};
 use saffron_multibody::{self as mb, Data, JointKind, Model};
 use thiserror::Error;
 
@@ -11,16 +14,18 @@ pub enum TaskKind {
     CenterOfMass,
     /// Absolute position of a frame's origin, world frame (Sec. IV-B, the foot task).
     FramePosition { frame: usize },
-    /// Relative CoM-to-frame position `x_R = p_com − p_frame` (Sec. IV-C, eq. 27).
+    /// Relative CoM-to-frame position `x_R = p_com − p_frame` (Sec. IV-C, eq. 27), world
+    /// axes: independent of where the floating base is, not of how the whole robot is turned.
     RelativeComToFrame { frame: usize },
     /// Relative frame-to-frame position `x = p_frame − p_base` (e.g. one foot relative to the
     /// other): like the relative CoM task, gravity-free on a free-floating robot.
     RelativeFramePosition { frame: usize, base: usize },
     /// Orientation of `frame` relative to `base` (e.g. the trunk relative to a sole): the
-    /// rotation vector `x = log(R_frame R_baseᵀ)`, world axes, with the relative angular
-    /// velocity `ω_frame − ω_base` as `ẋ` (exact to first order in the rotation, which is
-    /// what a regulation task around a small relative rotation needs). Gravity-free like the
-    /// relative position tasks: a rotation of the whole robot leaves it unchanged.
+    /// rotation vector `x = log(R_baseᵀ R_frame)` in `base`'s axes, with the relative angular
+    /// velocity in those axes, `R_baseᵀ (ω_frame − ω_base)`, as `ẋ` (the rate `Ṙ Rᵀ` of the
+    /// relative rotation R; the derivative of `log R` at `R = I`). Gravity-free like the
+    /// relative position tasks, and a function of the joints alone: moving or turning the
+    /// whole robot leaves `x` and `ẋ` unchanged.
     RelativeOrientation { frame: usize, base: usize },
     /// Positions of one-DoF joints (a posture task).
     JointPosture { joints: Vec<usize> },
@@ -193,6 +198,8 @@ pub struct TaskState {
     /// Nonlinear task force `T h − Λ J̇ v`.
     pub nonlinear_force: DVector<f64>,
     pub(crate) frame_jacobian: Matrix6xX<f64>,
+    /// World-axes relative angular Jacobian `J_ω,f − J_ω,b`, before its change of axes.
+    pub(crate) point_jacobian: Matrix3xX<f64>,
     /// A posture task over every joint of a free-flyer robot, in DoF order: its task dynamics
     /// have a closed form (see [`crate::mptc::update_task_dynamics`]).
     pub(crate) full_posture: bool,
@@ -216,6 +223,7 @@ impl TaskState {
             gravity_force: DVector::zeros(n),
             nonlinear_force: DVector::zeros(n),
             frame_jacobian: Matrix6xX::zeros(nv),
+            point_jacobian: Matrix3xX::zeros(nv),
             full_posture: is_full_posture(model, task),
             base_coupling: DMatrix::zeros(6, n),
         }
@@ -261,10 +269,7 @@ impl Task {
                 add_frame(self, model, data, *base, state, -1.0);
             }
             TaskKind::RelativeOrientation { frame, base } => {
-                add_frame_rotation(model, data, *frame, state, 1.0);
-                add_frame_rotation(model, data, *base, state, -1.0);
-                let relative = data.o_m_f[*frame].rotation * data.o_m_f[*base].rotation.transpose();
-                state.x.copy_from(&mb::spatial::log3(&relative));
+                relative_orientation(model, data, *frame, *base, state);
             }
             TaskKind::FrameMotions { frames } => {
                 for (i, &frame) in frames.iter().enumerate() {
@@ -355,21 +360,40 @@ fn add_frame(
     );
 }
 
-/// Adds `sign ×` a frame's angular Jacobian (world axes) and angular bias acceleration.
-fn add_frame_rotation(model: &Model, data: &Data, frame: usize, state: &mut TaskState, sign: f64) {
-    let TaskState {
-        bias,
-        jacobian,
-        frame_jacobian,
-        ..
-    } = state;
-    mb::frame_jacobian(model, data, frame, frame_jacobian);
-    let a = mb::frame_bias_acceleration(model, data, frame);
-    for r in 0..3 {
-        bias[r] += sign * a[3 + r];
-        for c in 0..frame_jacobian.ncols() {
-            jacobian[(r, c)] += sign * frame_jacobian[(3 + r, c)];
-        }
+fn angular(v: &Vector6<f64>) -> Vector3<f64> {
+    v.fixed_rows::<3>(3).into()
+}
+
+/// `x = log(R_bᵀ R_f)`, the rotation of `frame` relative to `base` in `base`'s axes, with
+/// `ẋ = R_bᵀ (ω_f − ω_b)`, `J = R_bᵀ (J_ω,f − J_ω,b)` and
+/// `J̇ v = R_bᵀ (α_f − α_b − ω_b × (ω_f − ω_b))`.
+fn relative_orientation(
+    model: &Model,
+    data: &Data,
+    frame: usize,
+    base: usize,
+    state: &mut TaskState,
+) {
+    mb::frame_jacobian(model, data, frame, &mut state.frame_jacobian);
+    state
+        .point_jacobian
+        .copy_from(&state.frame_jacobian.fixed_rows::<3>(3));
+    mb::frame_jacobian(model, data, base, &mut state.frame_jacobian);
+    state.point_jacobian -= state.frame_jacobian.fixed_rows::<3>(3);
+    let (r_f, r_b) = (data.o_m_f[frame].rotation, data.o_m_f[base].rotation);
+    let rotation_t = r_b.transpose();
+    state.x.copy_from(&mb::spatial::log3(&(rotation_t * r_f)));
+    let omega = |f| angular(&mb::frame_velocity(model, data, f));
+    let alpha = |f| angular(&mb::frame_bias_acceleration(model, data, f));
+    let omega_b = omega(base);
+    let b = rotation_t * (alpha(frame) - alpha(base) - omega_b.cross(&(omega(frame) - omega_b)));
+    state.bias.copy_from(&b);
+    for c in 0..model.nv {
+        let column: Vector3<f64> = state.point_jacobian.column(c).into();
+        state
+            .jacobian
+            .fixed_view_mut::<3, 1>(0, c)
+            .copy_from(&(rotation_t * column));
     }
 }
 

@@ -93,9 +93,9 @@ fn rcf_tracks_a_com_sine_while_standing() {
 }
 
 /// Tracking the sine for 20 s (ten periods) does not pump the trunk: the pitch sway of the last
-/// 4 s is no larger than that of the first 4 s after the start. With the default posture
-/// damping (20) and this scenario's stiff CoM gain the sway grew until the biped fell at about
-/// 12 s (the scenario file has the measurements).
+/// 4 s is no larger than that of the first 4 s after the start. With this scenario's stiff CoM
+/// gain and the trunk's orientation gains cut by the old stiffness cap (0.3) the sway grew
+/// until the biped fell at about 12 s (`tests/whole_body_ideal_contacts.rs` has the mechanism).
 #[test]
 fn rcf_tracks_the_com_sine_for_ten_periods_without_pumping_the_trunk() {
     let mut scenario = WholeBodyScenario::load(&repo_path("scenarios/biped_sine.toml")).unwrap();

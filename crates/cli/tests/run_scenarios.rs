@@ -302,6 +302,11 @@ fn bad_whole_body_scenarios_are_rejected_with_one_line_and_no_output() {
         &["com_stiffness"],
     );
     assert_rejected(
+        "wb_zero_stiffness_cap",
+        &whole_body("stiffness_cap = 0.0", ""),
+        &["stiffness_cap"],
+    );
+    assert_rejected(
         "wb_too_many_substeps",
         &whole_body("", "").replace("duration = 0.05", "duration = 0.05\nsubsteps = 1000"),
         &["substeps = 1000"],

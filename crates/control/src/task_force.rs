@@ -62,12 +62,18 @@ pub enum Feedback {
     TaskForce,
     /// Joint torques `τ_fb = S Σ_k J_kᵀ (D_k x̃̇_k + K_k x̃_k)` added to an allocation of the
     /// feedforward task forces `T τ_g + Λ ẍ_ref` evaluated at `v = 0`. For tasks whose
-    /// coordinates do not depend on the floating base (relative tasks, joint posture) this
-    /// feedback is passive in every contact state: with the stiffness potential, the robot's
-    /// internal energy can only decrease through `D` — in stance, in flight and at impact.
-    /// The estimated allocation then only carries gravity (a configuration-dependent, bounded
-    /// torque in flight, whose effect is the paper's offset `m₂ g / k_R` of eq. 64). The QP
-    /// constrains its own share; the sum is clipped to the torque limits.
+    /// coordinates are functions of the joints alone (joint posture, relative orientation)
+    /// `S Jᵀ = Jᵀ` and this feedback is passive in every contact state: with the stiffness
+    /// potential, the robot's internal energy can only decrease through `D` — in stance, in
+    /// flight and at impact. Relative *positions* (CoM-to-sole, sole-to-sole) are in world
+    /// axes: independent of where the base is, not of how the whole robot is turned, so `S`
+    /// drops the moment `d × f` their force leaves on the base. Their stiffness is then not
+    /// the gradient of a joint-space potential: in stance it has a circulatory part
+    /// (≈ `K |d|²`), and joint damping can destabilize a slow mode (measured on the biped: a
+    /// ≈ 1 Hz trunk pitch flutter with `K_com` = 20000 N/m and posture damping 20, whatever
+    /// the control period). The estimated allocation carries gravity (a configuration-dependent,
+    /// bounded torque in flight, whose effect is the paper's offset `m₂ g / k_R` of eq. 64).
+    /// The QP constrains its own share; the sum is clipped to the torque limits.
     Passive,
 }
 

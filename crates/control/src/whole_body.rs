@@ -11,15 +11,32 @@
 //!
 //! Both keep the contact estimate of all feet (never switched) and use
 //! [`Feedback::Passive`]: the estimated allocation carries gravity, friction cones, CoP and
-//! torque limits; the impedance enters as `Jᵀ (D x̃̇ + K x̃)`. For RCF every task coordinate is
-//! independent of the floating base, so the closed loop is passive whether or not the feet
-//! touch the ground; the absolute CoM of a falling robot runs away from its reference and
-//! drags the posture with it (the paper's eqs. 53–55, in 3D).
+//! torque limits; the impedance enters as `S Jᵀ (D x̃̇ + K x̃)`. RCF's coordinates do not
+//! depend on where the floating base is, so it holds its shape whether or not the feet touch
+//! the ground; the absolute CoM of a falling robot runs away from its reference and drags the
+//! posture with it (the paper's eqs. 53–55, in 3D). The relative positions are in world
+//! axes, though: turning the whole robot turns them, `S` drops the moment `d × f` they leave
+//! on the base, and their stiffness has a circulatory part (≈ `K |d|²`) in stance — see
+//! [`Feedback::Passive`] and below.
 //!
 //! Gains are capped per task row by the free-floating task inertia `λ_i = 1/(J M⁻¹ Jᵀ)_ii` at
-//! the initial state (`K_i ≤ λ_i (0.3/dt)²`, `D_i ≤ damping_cap · λ_i/dt`): in flight a relative task moves
-//! only the light limb at its end, and a stiffness or damping that is fine for the whole
-//! robot in stance would make the sampled loop unstable there.
+//! the initial state, `K_i ≤ λ_i (stiffness_cap/dt)²` and `D_i ≤ damping_cap · λ_i/dt`: in
+//! flight a relative task moves only the light limb at its end, and a stiffness or damping
+//! that is fine for the whole robot in stance would make the sampled loop unstable there.
+//! One row `λ ẍ = −K x − D ẋ` under a force held over the step and a semi-implicit step is
+//! stable for `a + 2b < 4`, `b < 2`, with `a = K dt²/λ` and `b = D dt/λ`; the defaults
+//! (`stiffness_cap` 0.6, `damping_cap` 1) give `a + 2b ≤ 2.36`.
+//!
+//! The caps bind hardest on the orientations relative to the stance sole, whose free-floating
+//! inertia is the foot's: on the biped the trunk's pitch stiffness is capped to 553 N·m/rad at
+//! `stiffness_cap` 0.3 (2000 asked). The trunk is then held mostly by the posture task, and
+//! with a stiff CoM (`com_stiffness` 20000) the CoM's circulatory stiffness and the joint
+//! damping made a ≈ 1 Hz trunk pitch flutter that grew until the robot fell — measured the
+//! same on ideal rigid sole contacts and at control periods of 1, 0.5 and 0.25 ms, so neither
+//! rapier nor sampling: the damping destabilization of a circulatory system (Ziegler's
+//! follower-force pendulum); more posture damping made it grow faster. At 0.6 the trunk keeps
+//! its 2000 N·m/rad in pitch and the flutter is gone up to `com_stiffness` 20000 with the
+//! default posture damping (40000 needs `posture_damping` 10).
 
 use crate::task_force::{
     actuated_dofs, effort_limits, Allocation, AllocationSettings, ContactConstraints, ControlError,
@@ -78,6 +95,9 @@ pub struct WholeBodyGains {
     /// `2 λ/dt`). Robots with chains of very light links, whose rows couple strongly (the G1's
     /// fingers on its wrists), need less: at 1 the G1's hand chatters, at 0.3 it does not.
     pub damping_cap: f64,
+    /// Stiffness cap `K_i ≤ λ_i (stiffness_cap / dt)²` per task row: the row's natural
+    /// frequency times `dt` (see the module documentation for the stability bound).
+    pub stiffness_cap: f64,
 }
 
 impl Default for WholeBodyGains {
@@ -93,6 +113,7 @@ impl Default for WholeBodyGains {
             posture_damping: 20.0,
             posture_weight: 1e-2,
             damping_cap: 1.0,
+            stiffness_cap: 0.6,
         }
     }
 }
@@ -278,7 +299,8 @@ impl WholeBodyController {
             }
             for i in 0..plan.task.dim() {
                 let lambda = 1.0 / inverse_inertia[(i, i)];
-                let stiffness = plan.stiffness[i].min(lambda * (0.3 / dt).powi(2));
+                let frequency = config.gains.stiffness_cap / dt;
+                let stiffness = plan.stiffness[i].min(lambda * frequency * frequency);
                 gains.stiffness[i] = stiffness;
                 gains.damping[i] = plan.damping[i].min(config.gains.damping_cap * lambda / dt);
             }

@@ -21,6 +21,7 @@
 //! kind = "rcf"                           # or "absolute-com"
 //! com_stiffness = 20000.0                # optional gains, see WholeBodyGains
 //! damping_cap = 1.0                      # D ≤ damping_cap · λ/dt per task row
+//! stiffness_cap = 0.6                    # K ≤ λ (stiffness_cap/dt)² per task row
 //! [reference]
 //! com_sine = { axis = "y", amplitude = 0.03, frequency = 0.5 }
 //! [ground]
@@ -110,6 +111,7 @@ struct ControllerTable {
     posture_stiffness: Option<f64>,
     posture_damping: Option<f64>,
     damping_cap: Option<f64>,
+    stiffness_cap: Option<f64>,
     posture_weight: Option<f64>,
 }
 
@@ -374,7 +376,7 @@ fn gains(
 ) -> Result<WholeBodyGains, ScenarioError> {
     let mut g = WholeBodyGains::default();
     let [horizontal, vertical] = &mut g.com_damping;
-    let fields: [(&str, Option<f64>, &mut f64); 11] = [
+    let fields: [(&str, Option<f64>, &mut f64); 12] = [
         ("com_stiffness", table.com_stiffness, &mut g.com_stiffness),
         (
             "com_damping_horizontal",
@@ -414,6 +416,7 @@ fn gains(
             &mut g.posture_weight,
         ),
         ("damping_cap", table.damping_cap, &mut g.damping_cap),
+        ("stiffness_cap", table.stiffness_cap, &mut g.stiffness_cap),
     ];
     for (key, value, slot) in fields {
         if let Some(v) = value {

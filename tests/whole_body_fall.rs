@@ -159,10 +159,11 @@ fn feet_given_at_the_ankle_with_a_sole_offset_are_the_same_robot() {
     assert!(b.rows.iter().skip(50).all(|r| r.feet_in_contact == 2));
 }
 
-/// The G1 is not tuned: it lands and stays upright on both feet, but keeps swaying ≈ 2 cm, so it
-/// misses the biped's 1 cm "stands again" criterion; this test asserts what it does reach.
+/// A real robot, not tuned for: the G1 lands and stands again by the biped's criterion (over
+/// the last second both soles down, relative error below 1 cm, tilt below 10°). With the old
+/// stiffness cap (0.3) it kept swaying ≈ 2 cm.
 #[test]
-fn a_real_robot_unitree_g1_lands_and_stays_upright_on_both_feet() {
+fn a_real_robot_unitree_g1_lands_and_stands_again() {
     let run = run("scenarios/g1_fall.toml", None);
     let last = run.rows.last().unwrap();
     let settled: Vec<_> = run.rows.iter().filter(|r| r.t > last.t - 1.0).collect();
@@ -176,7 +177,7 @@ fn a_real_robot_unitree_g1_lands_and_stays_upright_on_both_feet() {
     assert!(run.landing.is_some());
     assert!(worst_tau <= 1.0 + 1e-6);
     assert!(settled.iter().all(|r| r.feet_in_contact == 2));
-    assert!(rel < 0.03, "relative error after landing {rel}");
+    assert!(rel < 0.01, "relative error after landing {rel}");
     assert!(tilt < 10.0, "trunk tilt after landing {tilt}°");
 }
 

@@ -1,6 +1,6 @@
 //! The relative orientation task (trunk or foot relative to the stance sole) near the identity:
 //! the biped's parallel soles, one ankle rolled by δ from 1e-10 to 1e-2 rad, with the whole
-//! robot turned arbitrarily. The task coordinate is the rotation vector of `R_left R_rightᵀ`;
+//! robot turned arbitrarily. The task coordinate is the rotation vector of `R_rightᵀ R_left`;
 //! rounded, that product can have a trace above 3, where `acos` gives NaN — the controller then
 //! returned NaN torques from a valid state (found on ideal sole contacts, where both soles stay
 //! parallel to 1e-7 rad).
@@ -11,7 +11,7 @@ use common::repo_path;
 use nalgebra::{UnitQuaternion, Vector3};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
-use saffron::multibody::{self as mb, load_urdf, Data, Root};
+use saffron::multibody::{load_urdf, Data, Root};
 use saffron::tasks::{update_dynamics, Task, TaskState};
 
 #[test]
@@ -34,10 +34,9 @@ fn sole_to_sole_orientation_is_the_ankle_roll_however_small() {
             q[roll] = delta;
             update_dynamics(&model, &mut data, q.as_slice(), &v);
             task.update_kinematics(&model, &data, q.as_slice(), &v, &mut state);
-            // The rolled sole turns about its ankle's axis: the rotation vector is δ along it.
-            mb::update_frame_placements(&model, &mut data);
-            let axis = data.o_m_f[model.frame_id("left_sole").unwrap()].rotation * Vector3::x();
-            let expected = delta * axis;
+            // The rolled sole turns about its ankle's axis (x of the soles, which stay
+            // parallel otherwise): the rotation vector, in the right sole's axes, is δ x̂.
+            let expected = delta * Vector3::x();
             let error = (&state.x - expected).norm();
             assert!(
                 error <= 1e-12 + 1e-6 * delta,

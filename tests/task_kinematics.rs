@@ -56,19 +56,24 @@ fn deviation(model: &Model, task: &Task, q: &DVector<f64>, v: &DVector<f64>) -> 
     relative(&jv, &rate).max(relative(&bias, &bias_rate))
 }
 
+/// Two frames on bodies: the last one (a limb's end) and one halfway down the list.
+fn far_and_near_frames(model: &Model) -> (&str, &str) {
+    let frames: Vec<&str> = model
+        .frames
+        .iter()
+        .filter(|f| f.body.is_some())
+        .map(|f| f.name.as_str())
+        .collect();
+    (frames[frames.len() - 1], frames[frames.len() / 2])
+}
+
 #[test]
 fn task_velocities_and_biases_are_the_derivatives_along_the_motion() {
     let mut rng = StdRng::seed_from_u64(17);
     let mut checked = 0;
     for robot in FIXTURE_ROBOTS {
         let model = load_fixture_model(&fixture(robot));
-        let frames: Vec<&str> = model
-            .frames
-            .iter()
-            .filter(|f| f.body.is_some())
-            .map(|f| f.name.as_str())
-            .collect();
-        let (far, near) = (frames[frames.len() - 1], frames[frames.len() / 2]);
+        let (far, near) = far_and_near_frames(&model);
         let xyz = [0, 1, 2];
         let tasks = [
             Task::center_of_mass(&xyz).unwrap(),
@@ -109,13 +114,7 @@ fn relative_tasks_do_not_see_where_the_base_is() {
         if !model.is_floating() {
             continue;
         }
-        let frames: Vec<&str> = model
-            .frames
-            .iter()
-            .filter(|f| f.body.is_some())
-            .map(|f| f.name.as_str())
-            .collect();
-        let (far, near) = (frames[frames.len() - 1], frames[frames.len() / 2]);
+        let (far, near) = far_and_near_frames(&model);
         let xyz = [0, 1, 2];
         let tasks = [
             Task::relative_com_to_frame(&model, far, &xyz).unwrap(),

@@ -288,6 +288,7 @@ impl WholeBodyController {
             .collect();
         controller.compute(model, data, q, v, &zero)?;
         let dt = config.dt;
+        let frequency = config.gains.stiffness_cap / dt;
         let states = controller.task_states().to_vec();
         for ((plan, (_, gains)), state) in plans.iter().zip(&mut controller.tasks).zip(&states) {
             let mut inverse_inertia = state.inertia.clone();
@@ -299,7 +300,6 @@ impl WholeBodyController {
             }
             for i in 0..plan.task.dim() {
                 let lambda = 1.0 / inverse_inertia[(i, i)];
-                let frequency = config.gains.stiffness_cap / dt;
                 let stiffness = plan.stiffness[i].min(lambda * frequency * frequency);
                 gains.stiffness[i] = stiffness;
                 gains.damping[i] = plan.damping[i].min(config.gains.damping_cap * lambda / dt);

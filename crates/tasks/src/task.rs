@@ -1,8 +1,7 @@
 //! Task coordinates: `x`, `J` and `J̇v` of the paper's tasks (Sec. IV), for any model.
 
 use nalgebra::{
-    DMatrix, DVector, DVectorView, Dyn, Matrix, Matrix3xX, Matrix6xX, RawStorage, Vector3, Vector6,
-    U3,
+    DMatrix, DVector, DVectorView, Dyn, Matrix, Matrix6xX, RawStorage, Vector3, Vector6, U3,
 };
 use saffron_multibody::{self as mb, Data, JointKind, Model};
 use thiserror::Error;
@@ -198,8 +197,6 @@ pub struct TaskState {
     /// Nonlinear task force `T h − Λ J̇ v`.
     pub nonlinear_force: DVector<f64>,
     pub(crate) frame_jacobian: Matrix6xX<f64>,
-    /// World-axes relative angular Jacobian `J_ω,f − J_ω,b`, before its change of axes.
-    pub(crate) point_jacobian: Matrix3xX<f64>,
     /// A posture task over every joint of a free-flyer robot, in DoF order: its task dynamics
     /// have a closed form (see [`crate::mptc::update_task_dynamics`]).
     pub(crate) full_posture: bool,
@@ -223,7 +220,6 @@ impl TaskState {
             gravity_force: DVector::zeros(n),
             nonlinear_force: DVector::zeros(n),
             frame_jacobian: Matrix6xX::zeros(nv),
-            point_jacobian: Matrix3xX::zeros(nv),
             full_posture: is_full_posture(model, task),
             base_coupling: DMatrix::zeros(6, n),
         }
@@ -376,10 +372,10 @@ fn relative_orientation(
 ) {
     mb::frame_jacobian(model, data, frame, &mut state.frame_jacobian);
     state
-        .point_jacobian
+        .jacobian
         .copy_from(&state.frame_jacobian.fixed_rows::<3>(3));
     mb::frame_jacobian(model, data, base, &mut state.frame_jacobian);
-    state.point_jacobian -= state.frame_jacobian.fixed_rows::<3>(3);
+    state.jacobian -= state.frame_jacobian.fixed_rows::<3>(3);
     let (r_f, r_b) = (data.o_m_f[frame].rotation, data.o_m_f[base].rotation);
     let rotation_t = r_b.transpose();
     state.x.copy_from(&mb::spatial::log3(&(rotation_t * r_f)));
@@ -389,11 +385,9 @@ fn relative_orientation(
     let b = rotation_t * (alpha(frame) - alpha(base) - omega_b.cross(&(omega(frame) - omega_b)));
     state.bias.copy_from(&b);
     for c in 0..model.nv {
-        let column: Vector3<f64> = state.point_jacobian.column(c).into();
-        state
-            .jacobian
-            .fixed_view_mut::<3, 1>(0, c)
-            .copy_from(&(rotation_t * column));
+        let mut column = state.jacobian.fixed_view_mut::<3, 1>(0, c);
+        let world: Vector3<f64> = column.clone_owned();
+        column.copy_from(&(rotation_t * world));
     }
 }
 

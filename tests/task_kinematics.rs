@@ -10,6 +10,7 @@ use nalgebra::{DVector, Rotation3, Vector3};
 use rand::rngs::StdRng;
 use rand::SeedableRng;
 use saffron::multibody::{self as mb, Data, Model};
+use saffron::sim::whole_body_run::base_rotation;
 use saffron::tasks::{update_dynamics, Task, TaskKind, TaskState};
 
 const EPSILON: f64 = 1e-6;
@@ -130,9 +131,7 @@ fn relative_tasks_do_not_see_where_the_base_is() {
             turned
                 .rows_mut(7, model.nq - 7)
                 .copy_from(&q.rows(7, model.nq - 7));
-            let base_rotation = nalgebra::UnitQuaternion::from_quaternion(
-                nalgebra::Quaternion::new(q[6], q[3], q[4], q[5]),
-            );
+            let base_rotation = base_rotation(&q);
             for task in &tasks {
                 let [x, _, _] = evaluate(&model, task, &q, &v);
                 let [x_moved, _, _] = evaluate(&model, task, &moved, &v);

@@ -9,11 +9,11 @@
 mod common;
 
 use common::repo_path;
-use nalgebra::{DMatrix, DVector, Matrix6xX, UnitQuaternion};
+use nalgebra::{DMatrix, DVector, Matrix6xX};
 use saffron::control::task_force::actuated_dofs;
 use saffron::multibody::spatial::{log3, Se3};
 use saffron::multibody::{self as mb, Data, Model};
-use saffron::sim::whole_body_run::{setup, Setup};
+use saffron::sim::whole_body_run::{base_rotation, setup, Setup};
 use saffron::sim::whole_body_scenario::WholeBodyScenario;
 
 /// Baumgarte rate of the welds' position and orientation drift, 1/step.
@@ -118,9 +118,7 @@ fn trunk_pitch_after_kick(stiffness_cap: f64, dt: f64) -> (f64, f64) {
             tau[dof] = torques[i];
         }
         soles.step(model, &mut q, &mut v, &tau, dt);
-        let base =
-            UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q[6], q[3], q[4], q[5]));
-        let pitch = base.euler_angles().1.abs().to_degrees();
+        let pitch = base_rotation(&q).euler_angles().1.abs().to_degrees();
         if (1.0..3.0).contains(&t) {
             early = early.max(pitch);
         } else if t >= 8.0 {

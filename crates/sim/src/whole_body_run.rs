@@ -320,7 +320,8 @@ pub fn setup(scenario: &WholeBodyScenario) -> Result<Setup, RunError> {
     })
 }
 
-fn base_rotation(q: &DVector<f64>) -> UnitQuaternion<f64> {
+/// The free-flyer base's orientation in `q = [x, y, z, qx, qy, qz, qw, …]`.
+pub fn base_rotation(q: &DVector<f64>) -> UnitQuaternion<f64> {
     UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q[6], q[3], q[4], q[5]))
 }
 

@@ -7,6 +7,7 @@
 //! (Sec. V) from it.
 
 pub mod saff;
+pub mod sampled_loop;
 pub mod task_force;
 pub mod whole_body;
 

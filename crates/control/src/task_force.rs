@@ -89,6 +89,8 @@ pub enum ControlError {
     References { expected: usize, got: usize },
     #[error("{0} is not finite")]
     NonFiniteInput(String),
+    #[error("the sampled closed loop is unstable at the lowest gain caps (spectral radius {flight:.3} in flight, {stance:.3} in stance)")]
+    UnstableSampledLoop { flight: f64, stance: f64 },
     #[error("the torque of DoF {dof} came out non-finite from a finite state and references")]
     NonFiniteTorque { dof: usize },
 }

@@ -19,40 +19,37 @@
 //! on the base, and their stiffness has a circulatory part (≈ `K |d|²`) in stance — see
 //! [`Feedback::Passive`] and below.
 //!
-//! Gains are capped per task row by the free-floating task inertia `λ_i = 1/(J M⁻¹ Jᵀ)_ii` at
-//! the initial state, `K_i ≤ λ_i (stiffness_cap/dt)²` and `D_i ≤ damping_cap · λ_i/dt`: in
-//! flight a relative task moves only the light limb at its end, and a stiffness or damping
-//! that is fine for the whole robot in stance would make the sampled loop unstable there.
-//! One row `λ ẍ = −K x − D ẋ` under a force held over the step and a semi-implicit step is
-//! stable for `a + 2b < 4`, `b < 2`, with `a = K dt²/λ` and `b = D dt/λ`; the defaults
-//! (`stiffness_cap` 0.6, `damping_cap` 1) give `a + 2b ≤ 2.36`.
-//!
-//! The caps bind hardest on the orientations relative to the stance sole, whose free-floating
-//! inertia is the foot's: on the biped the trunk's pitch stiffness is capped to 553 N·m/rad at
-//! `stiffness_cap` 0.3 (2000 asked). The trunk is then held mostly by the posture task, and
-//! with a stiff CoM (`com_stiffness` 20000) the CoM's circulatory stiffness and the joint
-//! damping made a ≈ 1 Hz trunk pitch flutter that grew until the robot fell — measured the
-//! same on ideal rigid sole contacts and at control periods of 1, 0.5 and 0.25 ms, so neither
-//! rapier nor sampling: the damping destabilization of a circulatory system (Ziegler's
-//! follower-force pendulum); more posture damping made it grow faster. At 0.6 the trunk keeps
-//! its 2000 N·m/rad in pitch and the flutter is gone up to `com_stiffness` 20000 with the
-//! default posture damping (40000 needs `posture_damping` 10).
+//! Gains are capped per task row by the free-floating task inertia at the initial state: in
+//! flight a relative task moves only the light limb at its end, and a stiffness or damping that
+//! is fine for the whole robot in stance would make the sampled loop unstable there. The caps'
+//! level comes from the sampled closed loop itself, in flight and in stance
+//! ([`SamplingDesign`], [`crate::sampled_loop`]); [`WholeBodyController::loop_design`] reports
+//! the caps and the loop's spectral radii. Measurements behind this design are in
+//! `docs/flight-stability.md`.
 
+use crate::sampled_loop::{self, Plant};
 use crate::task_force::{
     actuated_dofs, effort_limits, Allocation, AllocationSettings, ContactConstraints, ControlError,
     Feedback, TaskForceController,
 };
 use nalgebra::{DVector, Vector3};
 use saffron_multibody::{Data, Model};
-use saffron_tasks::{Task, TaskError, TaskGains, TaskKind, TaskReference};
+use saffron_tasks::{Task, TaskError, TaskGains, TaskKind, TaskReference, TaskState};
 
 /// Which whole-body controller.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum WholeBodyKind {
     /// Relative CoM-to-foot: every task relative to the stance foot.
     Rcf,
-    /// Absolute CoM and absolute feet (TSID-style), same contact estimate and QP.
+    /// Absolute CoM and absolute feet, same contact estimate and QP: the paper's naive
+    /// absolute-CoM case (Sec. V-A) in 3D.
     AbsoluteCom,
+    /// A joint PD on every actuated joint plus the contact estimate's gravity torques (the
+    /// static torques that hold the nominal stance on the planned contacts). Its joint gains
+    /// are the diagonal of the joint-space stiffness and damping that RCF's tasks give at the
+    /// initial state, `K_q,ii = Σ_k (J_kᵀ K_k J_k)_ii`, plus RCF's posture gains: each joint
+    /// alone as stiff as RCF makes it, without RCF's coupling between joints.
+    JointImpedance,
 }
 
 impl WholeBodyKind {
@@ -60,6 +57,7 @@ impl WholeBodyKind {
         match name {
             "rcf" => Some(WholeBodyKind::Rcf),
             "absolute-com" => Some(WholeBodyKind::AbsoluteCom),
+            "joint-impedance" => Some(WholeBodyKind::JointImpedance),
             _ => None,
         }
     }
@@ -68,6 +66,7 @@ impl WholeBodyKind {
         match self {
             WholeBodyKind::Rcf => "rcf",
             WholeBodyKind::AbsoluteCom => "absolute-com",
+            WholeBodyKind::JointImpedance => "joint-impedance",
         }
     }
 }
@@ -98,6 +97,8 @@ pub struct WholeBodyGains {
     /// Stiffness cap `K_i ≤ λ_i (stiffness_cap / dt)²` per task row: the row's natural
     /// frequency times `dt` (see the module documentation for the stability bound).
     pub stiffness_cap: f64,
+    /// How the caps' level is chosen.
+    pub sampling: SamplingDesign,
 }
 
 impl Default for WholeBodyGains {
@@ -114,6 +115,7 @@ impl Default for WholeBodyGains {
             posture_weight: 1e-2,
             damping_cap: 1.0,
             stiffness_cap: 0.6,
+            sampling: SamplingDesign::Analyzed { gain_margin: 1.5 },
         }
     }
 }
@@ -138,6 +140,94 @@ pub struct WholeBodyController {
     pub controller: TaskForceController,
     initial: Vec<DVector<f64>>,
     references: Vec<TaskReference>,
+    /// Desired `(stiffness, damping)` per task row, before the sampling caps.
+    desired: Vec<(Vec<f64>, Vec<f64>)>,
+    /// Free-floating task inertia `λ_i = 1/(J M⁻¹ Jᵀ)_ii` per task row at the initial state.
+    row_inertia: Vec<Vec<f64>>,
+    dt: f64,
+    design: LoopDesign,
+}
+
+/// How the sampling caps of the task gains are chosen.
+///
+/// Each task row's gains are capped by its free-floating task inertia `λ_i` at the initial
+/// state, `K_i ≤ λ_i (stiffness_cap/dt)²` and `D_i ≤ damping_cap · λ_i/dt`: one row
+/// `λ ẍ = −K x − D ẋ` under a force held over the step and a semi-implicit step is stable for
+/// `K dt²/λ + 2 D dt/λ < 4`. Rows that end on the same light links add up, so a level that is
+/// right for one row can make the whole loop unstable; the caps' *level* is therefore set by
+/// the sampled closed loop itself.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum SamplingDesign {
+    /// The caps as given (`stiffness_cap`, `damping_cap`).
+    Fixed,
+    /// The given caps are upper bounds; they are lowered until the sampled loop, linearized
+    /// at the initial state at rest ([`crate::sampled_loop`]), is stable with every gain
+    /// multiplied by `gain_margin`: in stance (feet welded) for every controller, and in
+    /// flight (free-floating) for all but [`WholeBodyKind::AbsoluteCom`] — an absolute CoM
+    /// cannot be held in flight by any gain, so its flight loop is reported, not designed. The damping cap is lowered first (down to
+    /// 1/16 of its bound, by bisection), then the stiffness cap.
+    Analyzed { gain_margin: f64 },
+}
+
+/// The sampling caps a controller was built with and its sampled loop's spectral radii with
+/// them (flight: free-floating; stance: feet welded), at the initial state at rest.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct LoopDesign {
+    pub stiffness_cap: f64,
+    pub damping_cap: f64,
+    pub flight_radius: f64,
+    pub stance_radius: f64,
+}
+
+/// Moves every task's impedance onto the joints: the posture task (last) gets
+/// `K_q,ii += Σ_k Σ_r K_k,r J_k[r, i]²` (and the damping likewise) over the other tasks, whose
+/// gains become zero ([`WholeBodyKind::JointImpedance`]).
+fn joint_impedance_gains(plans: &mut [Planned], states: &[TaskState], actuated: &[usize]) {
+    let Some((posture, others)) = plans.split_last_mut() else {
+        return;
+    };
+    for (plan, state) in others.iter_mut().zip(states) {
+        for r in 0..plan.task.dim() {
+            for (i, &dof) in actuated.iter().enumerate() {
+                let j2 = state.jacobian[(r, dof)].powi(2);
+                posture.stiffness[i] += plan.stiffness[r] * j2;
+                posture.damping[i] += plan.damping[r] * j2;
+            }
+        }
+        plan.stiffness.fill(0.0);
+        plan.damping.fill(0.0);
+    }
+}
+
+/// Diagonal task inertias `λ_i = 1/(Λ⁻¹)_ii` of one task.
+fn row_inertias(inertia: &nalgebra::DMatrix<f64>, index: usize) -> Result<Vec<f64>, ControlError> {
+    let mut inverse = inertia.clone();
+    if !saffron_tasks::mptc::invert_spd_in_place(&mut inverse) {
+        return Err(ControlError::Task {
+            index,
+            source: TaskError::SingularTaskInertia,
+        });
+    }
+    Ok((0..inverse.nrows()).map(|i| 1.0 / inverse[(i, i)]).collect())
+}
+
+/// Bisection for the largest `x ∈ [lo, hi]` with `stable(x)`, given `stable(lo)`, to 1/64 of
+/// the interval (stability assumed monotone in `x`).
+fn largest_stable(
+    lo: f64,
+    hi: f64,
+    mut stable: impl FnMut(f64) -> Result<bool, ControlError>,
+) -> Result<f64, ControlError> {
+    let (mut lo, mut hi) = (lo, hi);
+    for _ in 0..6 {
+        let mid = 0.5 * (lo + hi);
+        if stable(mid)? {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    Ok(lo)
 }
 
 /// One task with its desired gains per row.
@@ -187,7 +277,7 @@ fn plan(
     let xyz = [0, 1, 2];
     let mut tasks = Vec::new();
     match kind {
-        WholeBodyKind::Rcf => {
+        WholeBodyKind::Rcf | WholeBodyKind::JointImpedance => {
             let com = Task::relative_com_to_frame(model, stance, &xyz)?;
             tasks.push(planned(com, g.com_stiffness, &com_damping(g), 1.0));
             for foot in &config.feet[1..] {
@@ -239,7 +329,8 @@ fn plan(
 
 impl WholeBodyController {
     /// Builds the controller at the initial state `(q, v)`: the references are the task
-    /// values there, the gains are capped by the task inertias there.
+    /// values there; the gains are the desired ones under the sampling caps that
+    /// [`WholeBodyGains::sampling`] chooses (see [`SamplingDesign`]).
     pub fn new(
         model: &Model,
         data: &mut Data,
@@ -247,6 +338,22 @@ impl WholeBodyController {
         kind: WholeBodyKind,
         q: &[f64],
         v: &[f64],
+    ) -> Result<WholeBodyController, ControlError> {
+        let every_foot = vec![true; config.feet.len()];
+        Self::with_planned_contacts(model, data, config, kind, q, v, &every_foot)
+    }
+
+    /// [`Self::new`] with the contact estimate over the feet flagged in `planned` only (one
+    /// flag per foot; none: the allocation of a free-floating robot, `w = 0`). The tasks stay
+    /// those of all feet.
+    pub fn with_planned_contacts(
+        model: &Model,
+        data: &mut Data,
+        config: &WholeBodyConfig,
+        kind: WholeBodyKind,
+        q: &[f64],
+        v: &[f64],
+        planned: &[bool],
     ) -> Result<WholeBodyController, ControlError> {
         if config.feet.is_empty() {
             return Err(ControlError::Task {
@@ -256,17 +363,23 @@ impl WholeBodyController {
         }
         let plans =
             plan(model, config, kind).map_err(|source| ControlError::Task { index: 0, source })?;
-        let feet: Vec<&str> = config.feet.iter().map(String::as_str).collect();
-        let contacts = vec![Task::contact_frames(model, &feet)
-            .map_err(|source| ControlError::Contact { index: 0, source })?];
+        let feet: Vec<&str> = config
+            .feet
+            .iter()
+            .zip(planned.iter().chain(std::iter::repeat(&false)))
+            .filter(|(_, &on)| on)
+            .map(|(name, _)| name.as_str())
+            .collect();
+        let contacts = if feet.is_empty() {
+            Vec::new()
+        } else {
+            vec![Task::contact_frames(model, &feet)
+                .map_err(|source| ControlError::Contact { index: 0, source })?]
+        };
         let weights = plans.iter().map(|p| p.weight).collect();
         let tasks = plans
             .iter()
-            .map(|p| {
-                let n = p.task.dim();
-                let gains = TaskGains::uniform(n, 0.0, 0.0);
-                (p.task.clone(), gains)
-            })
+            .map(|p| (p.task.clone(), TaskGains::uniform(p.task.dim(), 0.0, 0.0)))
             .collect();
         let settings = AllocationSettings {
             weights,
@@ -287,34 +400,134 @@ impl WholeBodyController {
             .map(|p| TaskReference::constant(DVector::zeros(p.task.dim())))
             .collect();
         controller.compute(model, data, q, v, &zero)?;
-        let dt = config.dt;
-        let frequency = config.gains.stiffness_cap / dt;
         let states = controller.task_states().to_vec();
-        for ((plan, (_, gains)), state) in plans.iter().zip(&mut controller.tasks).zip(&states) {
-            let mut inverse_inertia = state.inertia.clone();
-            if !saffron_tasks::mptc::invert_spd_in_place(&mut inverse_inertia) {
-                return Err(ControlError::Task {
-                    index: 0,
-                    source: TaskError::SingularTaskInertia,
-                });
-            }
-            for i in 0..plan.task.dim() {
-                let lambda = 1.0 / inverse_inertia[(i, i)];
-                let stiffness = plan.stiffness[i].min(lambda * frequency * frequency);
-                gains.stiffness[i] = stiffness;
-                gains.damping[i] = plan.damping[i].min(config.gains.damping_cap * lambda / dt);
-            }
-        }
+        let row_inertia = states
+            .iter()
+            .enumerate()
+            .map(|(index, state)| row_inertias(&state.inertia, index))
+            .collect::<Result<Vec<_>, _>>()?;
         let initial: Vec<DVector<f64>> = states.iter().map(|s| s.x.clone()).collect();
         let references = initial
             .iter()
             .map(|x| TaskReference::constant(x.clone()))
             .collect();
-        Ok(WholeBodyController {
+        let mut plans = plans;
+        if kind == WholeBodyKind::JointImpedance {
+            joint_impedance_gains(&mut plans, &states, &actuated_dofs(model));
+        }
+        let mut controller = WholeBodyController {
             kind,
             controller,
             initial,
             references,
+            desired: plans
+                .into_iter()
+                .map(|p| (p.stiffness, p.damping))
+                .collect(),
+            row_inertia,
+            dt: config.dt,
+            design: LoopDesign::default(),
+        };
+        let contact_frames = feet
+            .iter()
+            .filter_map(|name| model.frame_id(name))
+            .collect();
+        controller.design = controller.design_sampling(model, config, contact_frames, q)?;
+        controller.compute(model, data, q, v, [Vector3::zeros(); 3])?;
+        Ok(controller)
+    }
+
+    /// The sampling caps in force and the sampled loop's spectral radii with them.
+    pub fn loop_design(&self) -> &LoopDesign {
+        &self.design
+    }
+
+    /// Sets every task row's gains to `scale · min(desired, cap)`, with the caps
+    /// `K_i ≤ λ_i (stiffness_cap/dt)²` and `D_i ≤ damping_cap · λ_i/dt` (λ_i the row's
+    /// free-floating task inertia at the initial state).
+    fn set_caps(&mut self, stiffness_cap: f64, damping_cap: f64, scale: f64) {
+        let frequency = stiffness_cap / self.dt;
+        let rows = self.desired.iter().zip(&self.row_inertia);
+        for (((stiffness, damping), lambdas), (_, gains)) in rows.zip(&mut self.controller.tasks) {
+            for (i, &lambda) in lambdas.iter().enumerate() {
+                gains.stiffness[i] = scale * stiffness[i].min(lambda * frequency * frequency);
+                gains.damping[i] = scale * damping[i].min(damping_cap * lambda / self.dt);
+            }
+        }
+    }
+
+    /// Spectral radii `(flight, stance)` of the sampled loop at `q` at rest with the current
+    /// gains (see [`crate::sampled_loop`]).
+    fn loop_radii(
+        &mut self,
+        model: &Model,
+        contacts: &[usize],
+        q: &[f64],
+    ) -> Result<(f64, f64), ControlError> {
+        let dt = self.dt;
+        let rest = vec![0.0; model.nv];
+        let mut data = Data::new(model);
+        let actuated = actuated_dofs(model);
+        let mut policy = |q: &[f64], v: &[f64], tau: &mut [f64]| {
+            let torques = self.compute(model, &mut data, q, v, [Vector3::zeros(); 3])?;
+            for (&dof, &t) in actuated.iter().zip(torques.iter()) {
+                tau[dof] = t;
+            }
+            Ok(())
+        };
+        let flight = sampled_loop::spectral_radius(model, &Plant::Flight, dt, q, &rest, &mut policy)?;
+        let stance = Plant::Stance {
+            contacts: contacts.to_vec(),
+        };
+        let stance = sampled_loop::spectral_radius(model, &stance, dt, q, &rest, &mut policy)?;
+        Ok((flight, stance))
+    }
+
+    /// Chooses the sampling caps by [`SamplingDesign`] and reports the loop's radii with them.
+    fn design_sampling(
+        &mut self,
+        model: &Model,
+        config: &WholeBodyConfig,
+        contacts: Vec<usize>,
+        q: &[f64],
+    ) -> Result<LoopDesign, ControlError> {
+        let gains = &config.gains;
+        let (k_max, d_max) = (gains.stiffness_cap, gains.damping_cap);
+        let (stiffness_cap, damping_cap) = match gains.sampling {
+            SamplingDesign::Fixed => (k_max, d_max),
+            SamplingDesign::Analyzed { gain_margin } => {
+                let flight_matters = self.kind != WholeBodyKind::AbsoluteCom;
+                let stable = |me: &mut Self, k: f64, d: f64| -> Result<bool, ControlError> {
+                    me.set_caps(k, d, gain_margin);
+                    let (flight, stance) = me.loop_radii(model, &contacts, q)?;
+                    let limit = 1.0 + sampled_loop::STABILITY_TOLERANCE;
+                    Ok(stance <= limit && (!flight_matters || flight <= limit))
+                };
+                let d_min = d_max / 16.0;
+                if stable(self, k_max, d_max)? {
+                    (k_max, d_max)
+                } else if stable(self, k_max, d_min)? {
+                    let d = largest_stable(d_min, d_max, |d| stable(self, k_max, d))?;
+                    (k_max, d)
+                } else {
+                    let k_min = k_max / 64.0;
+                    if !stable(self, k_min, d_min)? {
+                        self.set_caps(k_min, d_min, 1.0);
+                        let (flight, stance) = self.loop_radii(model, &contacts, q)?;
+                        return Err(ControlError::UnstableSampledLoop { flight, stance });
+                    }
+                    let k = largest_stable(k_min, k_max, |k| stable(self, k, d_min))?;
+                    (k, d_min)
+                }
+            }
+        };
+        self.set_caps(stiffness_cap, damping_cap, 1.0);
+        let (flight_radius, stance_radius) = self.loop_radii(model, &contacts, q)?;
+        Ok(LoopDesign {
+            stiffness_cap,
+            damping_cap,
+            flight_radius,
+            stance_radius,
         })
     }
 

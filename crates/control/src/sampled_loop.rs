@@ -1,0 +1,256 @@
+//! Stability of the sampled closed loop: a controller whose torque is held over each control
+//! period (zero-order hold) on the robot's rigid-body dynamics, linearized at a state.
+//!
+//! The one-step map `x⁺ = Φ(x)`, `x = (q, v)`, is a semi-implicit Euler step of the plant under
+//! the torque the controller computed at `x`: `v⁺ = v + dt v̇(q, v, τ(q, v))`,
+//! `q⁺ = q ⊕ dt v⁺`. Its Jacobian `∂Φ/∂x` is taken by central differences in the tangent space
+//! (`q = q₀ ⊕ δq`), and the loop is stable near `x` when the spectral radius of that Jacobian
+//! is at most one. Two plants:
+//! - [`Plant::Flight`]: free-floating (no contact). A uniform field accelerates every body
+//!   alike and leaves the motion relative to the centre of mass unchanged, so the plant is
+//!   linearized without gravity (the controller keeps its own gravity model);
+//! - [`Plant::Stance`]: the given contact frames welded to the world (6D rigid contacts): each
+//!   step's velocity is the one whose contacts do not move, by a velocity-level KKT solve (as
+//!   rigid-contact simulators step).
+//!
+//! Conserved quantities give eigenvalues exactly at one: the free-floating base's position and
+//! momentum in flight, the contacts' position drift in stance (which the welded plant never
+//! corrects). [`STABILITY_TOLERANCE`] absorbs what the finite differences make of them.
+
+use crate::task_force::ControlError;
+use nalgebra::{DMatrix, DVector, Matrix6xX, Quaternion, UnitQuaternion, Vector3};
+use saffron_multibody::spatial::log3;
+use saffron_multibody::{self as mb, Data, JointKind, Model};
+
+/// How far above one a spectral radius may lie and still count as stable: finite differences
+/// split the conserved quantities' eigenvalues (at one) by about `√ε` of their error.
+pub const STABILITY_TOLERANCE: f64 = 1e-4;
+
+/// Step of the central differences, in the tangent space.
+const STEP: f64 = 1e-6;
+
+/// The plant the loop is closed on.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Plant {
+    /// Free-floating, no contact, no gravity (see the module documentation).
+    Flight,
+    /// The given frames welded to the world (6D rigid contacts).
+    Stance { contacts: Vec<usize> },
+}
+
+/// A controller as the loop sees it: the full generalized torque (`nv`, zero on unactuated
+/// DoFs) for a state.
+pub trait Policy {
+    fn torque(&mut self, q: &[f64], v: &[f64], tau: &mut [f64]) -> Result<(), ControlError>;
+}
+
+impl<F> Policy for F
+where
+    F: FnMut(&[f64], &[f64], &mut [f64]) -> Result<(), ControlError>,
+{
+    fn torque(&mut self, q: &[f64], v: &[f64], tau: &mut [f64]) -> Result<(), ControlError> {
+        self(q, v, tau)
+    }
+}
+
+/// Spectral radius of the sampled loop's one-step Jacobian at `(q, v)`.
+pub fn spectral_radius(
+    model: &Model,
+    plant: &Plant,
+    dt: f64,
+    q: &[f64],
+    v: &[f64],
+    policy: &mut impl Policy,
+) -> Result<f64, ControlError> {
+    let mut jacobian = one_step_jacobian(model, plant, dt, q, v, policy)?;
+    // Velocities in `dt · v` units: the same eigenvalues, a balanced matrix.
+    let nv = model.nv;
+    for i in 0..nv {
+        for j in 0..nv {
+            jacobian[(i, nv + j)] /= dt;
+            jacobian[(nv + i, j)] *= dt;
+        }
+    }
+    Ok(radius(&jacobian))
+}
+
+/// The largest eigenvalue modulus of a square matrix: from its real Schur form, or — where
+/// the QR iteration does not converge — as `‖Aⁿ‖^(1/n)` for `n = 2¹⁶` by repeated squaring
+/// (an upper estimate: Jordan blocks of size `k` at the radius add a factor `n^((k−1)/n)`,
+/// 1.0002 for `k = 2`).
+pub fn radius(matrix: &DMatrix<f64>) -> f64 {
+    match nalgebra::linalg::Schur::try_new(matrix.clone(), f64::EPSILON, 10_000) {
+        Some(schur) => schur
+            .complex_eigenvalues()
+            .iter()
+            .map(|z| z.norm())
+            .fold(0.0, f64::max),
+        None => radius_by_squaring(matrix, 16),
+    }
+}
+
+/// `‖A^(2^k)‖^(1/2^k)` (Frobenius norm), rescaled at every squaring against overflow.
+fn radius_by_squaring(matrix: &DMatrix<f64>, k: u32) -> f64 {
+    let mut power = matrix.clone();
+    let mut log_scale = 0.0; // log of the factor divided out of `power`
+    for _ in 0..k {
+        power = &power * &power;
+        log_scale *= 2.0;
+        let norm = power.norm();
+        if norm == 0.0 || !norm.is_finite() {
+            return if norm == 0.0 { 0.0 } else { f64::INFINITY };
+        }
+        power /= norm;
+        log_scale += norm.ln();
+    }
+    (log_scale / 2f64.powi(k as i32)).exp()
+}
+
+/// `∂(δq⁺, v⁺)/∂(δq, v)` (2nv × 2nv) of the sampled loop at `(q, v)`.
+pub fn one_step_jacobian(
+    model: &Model,
+    plant: &Plant,
+    dt: f64,
+    q: &[f64],
+    v: &[f64],
+    policy: &mut impl Policy,
+) -> Result<DMatrix<f64>, ControlError> {
+    let nv = model.nv;
+    let mut stepper = Stepper::new(model, plant);
+    let (q_ref, v_ref) = stepper.step(policy, dt, q, v)?;
+    let mut jacobian = DMatrix::zeros(2 * nv, 2 * nv);
+    let mut tangent = vec![0.0; nv];
+    let mut q_start = vec![0.0; model.nq];
+    let mut v_start = v.to_vec();
+    for column in 0..2 * nv {
+        let mut sides = [DVector::zeros(2 * nv), DVector::zeros(2 * nv)];
+        for (side, sign) in sides.iter_mut().zip([1.0, -1.0]) {
+            tangent.fill(0.0);
+            v_start.copy_from_slice(v);
+            if column < nv {
+                tangent[column] = sign * STEP;
+            } else {
+                v_start[column - nv] += sign * STEP;
+            }
+            mb::integrate(model, q, &tangent, 1.0, &mut q_start);
+            let (q_next, v_next) = stepper.step(policy, dt, &q_start, &v_start)?;
+            difference(model, &q_ref, &q_next, side.rows_mut(0, nv).as_mut_slice());
+            for i in 0..nv {
+                side[nv + i] = v_next[i] - v_ref[i];
+            }
+        }
+        let derivative = (&sides[0] - &sides[1]) / (2.0 * STEP);
+        jacobian.set_column(column, &derivative);
+    }
+    Ok(jacobian)
+}
+
+/// One semi-implicit Euler step of a plant under a held torque.
+struct Stepper<'m> {
+    model: &'m Model,
+    /// The model the plant's accelerations come from (without gravity in flight).
+    plant_model: Model,
+    contacts: Vec<usize>,
+    data: Data,
+    tau: Vec<f64>,
+    frame_jacobian: Matrix6xX<f64>,
+}
+
+impl<'m> Stepper<'m> {
+    fn new(model: &'m Model, plant: &Plant) -> Self {
+        let mut plant_model = model.clone();
+        let contacts = match plant {
+            Plant::Flight => {
+                plant_model.gravity = Vector3::zeros();
+                Vec::new()
+            }
+            Plant::Stance { contacts } => contacts.clone(),
+        };
+        Stepper {
+            model,
+            data: Data::new(&plant_model),
+            plant_model,
+            contacts,
+            tau: vec![0.0; model.nv],
+            frame_jacobian: Matrix6xX::zeros(model.nv),
+        }
+    }
+
+    fn step(
+        &mut self,
+        policy: &mut impl Policy,
+        dt: f64,
+        q: &[f64],
+        v: &[f64],
+    ) -> Result<(Vec<f64>, Vec<f64>), ControlError> {
+        self.tau.fill(0.0);
+        policy.torque(q, v, &mut self.tau)?;
+        let v_next = self.next_velocity(q, v, dt)?;
+        let mut q_next = vec![0.0; self.model.nq];
+        mb::integrate(self.model, q, v_next.as_slice(), dt, &mut q_next);
+        Ok((q_next, v_next.as_slice().to_vec()))
+    }
+
+    /// `v⁺` of the plant: `v + dt v̇` with ABA's `v̇` when free; with welded contacts the
+    /// velocity-level KKT system `[M  J_cᵀ; J_c  0] [v⁺; −p] = [M v + dt (τ − h); 0]` (an
+    /// impulse `p` that stops the contacts, as a rigid-contact simulator's step does).
+    fn next_velocity(&mut self, q: &[f64], v: &[f64], dt: f64) -> Result<DVector<f64>, ControlError> {
+        let (model, data) = (&self.plant_model, &mut self.data);
+        let v0 = DVector::from_column_slice(v);
+        if self.contacts.is_empty() {
+            return Ok(v0 + dt * mb::aba(model, data, q, v, &self.tau));
+        }
+        let nv = model.nv;
+        let rows = 6 * self.contacts.len();
+        let mut kkt = DMatrix::zeros(nv + rows, nv + rows);
+        let mut rhs = DVector::zeros(nv + rows);
+        let mass = mb::crba(model, data, q).clone();
+        let h = mb::nonlinear_effects(model, data, q, v);
+        let tau = DVector::from_column_slice(&self.tau);
+        rhs.rows_mut(0, nv).copy_from(&(&mass * &v0 + dt * (tau - h)));
+        kkt.view_mut((0, 0), (nv, nv)).copy_from(&mass);
+        mb::compute_joint_jacobians(model, data, q);
+        for (c, &frame) in self.contacts.iter().enumerate() {
+            mb::frame_jacobian(model, data, frame, &mut self.frame_jacobian);
+            let row = nv + 6 * c;
+            kkt.view_mut((row, 0), (6, nv))
+                .copy_from(&self.frame_jacobian);
+            kkt.view_mut((0, row), (nv, 6))
+                .copy_from(&self.frame_jacobian.transpose());
+        }
+        let solution = kkt
+            .lu()
+            .solve(&rhs)
+            .ok_or(ControlError::SingularAllocation)?;
+        Ok(solution.rows(0, nv).into_owned())
+    }
+}
+
+/// `out = q₁ ⊖ q₀` in the tangent space at `q₀`, to first order the inverse of
+/// [`mb::integrate`] (free-flyer: base-frame translation and the rotation's log).
+fn difference(model: &Model, q0: &[f64], q1: &[f64], out: &mut [f64]) {
+    for joint in &model.joints {
+        let (iq, iv) = (joint.idx_q, joint.idx_v);
+        match joint.kind {
+            JointKind::FreeFlyer => {
+                let rotation = |q: &[f64]| {
+                    UnitQuaternion::new_normalize(Quaternion::new(
+                        q[iq + 6],
+                        q[iq + 3],
+                        q[iq + 4],
+                        q[iq + 5],
+                    ))
+                    .to_rotation_matrix()
+                    .into_inner()
+                };
+                let (r0, r1) = (rotation(q0), rotation(q1));
+                let dp = Vector3::new(q1[iq] - q0[iq], q1[iq + 1] - q0[iq + 1], q1[iq + 2] - q0[iq + 2]);
+                let linear = r0.transpose() * dp;
+                let angular = log3(&(r0.transpose() * r1));
+                out[iv..iv + 3].copy_from_slice(linear.as_slice());
+                out[iv + 3..iv + 6].copy_from_slice(angular.as_slice());
+            }
+            _ => out[iv] = q1[iq] - q0[iq],
+        }
+    }
+}

@@ -91,11 +91,19 @@ pub enum ControlError {
     NonFiniteInput(String),
     #[error("the torque of DoF {dof} came out non-finite from a finite state and references")]
     NonFiniteTorque { dof: usize },
+    #[error("{what}: expected {expected} values, got {got}")]
+    WrongLength {
+        what: &'static str,
+        expected: usize,
+        got: usize,
+    },
+    #[error("the active contacts are not independent (J_c M⁻¹ J_cᵀ is singular)")]
+    SingularContacts,
 }
 
 /// A cycle's state and references must be finite: the allocation would answer NaN with its
 /// zero fallback, and the torques would hide why.
-fn check_finite_inputs(
+pub(crate) fn check_finite_inputs(
     q: &[f64],
     v: &[f64],
     references: &[TaskReference],

@@ -168,6 +168,30 @@ fn com_damping(gains: &WholeBodyGains) -> [f64; 3] {
     ]
 }
 
+/// The trunk frame of `config`: the named one, or the root body's frame.
+pub(crate) fn trunk_frame(model: &Model, config: &WholeBodyConfig) -> Result<String, TaskError> {
+    match &config.trunk {
+        Some(name) => Ok(name.clone()),
+        None => model
+            .frames
+            .iter()
+            .find(|f| f.body == Some(0))
+            .map(|f| f.name.clone())
+            .ok_or_else(|| TaskError::UnknownFrame("root body".into())),
+    }
+}
+
+/// Names of the actuated joints, in DoF order: the joints of a posture task over the robot.
+pub(crate) fn actuated_joint_names(model: &Model) -> Vec<&str> {
+    let actuated = actuated_dofs(model);
+    model
+        .joints
+        .iter()
+        .filter(|j| actuated.contains(&j.idx_v))
+        .map(|j| j.name.as_str())
+        .collect()
+}
+
 fn plan(
     model: &Model,
     config: &WholeBodyConfig,
@@ -175,15 +199,7 @@ fn plan(
 ) -> Result<Vec<Planned>, TaskError> {
     let g = &config.gains;
     let stance = config.feet[0].as_str();
-    let trunk = match &config.trunk {
-        Some(name) => name.clone(),
-        None => model
-            .frames
-            .iter()
-            .find(|f| f.body == Some(0))
-            .map(|f| f.name.clone())
-            .ok_or_else(|| TaskError::UnknownFrame("root body".into()))?,
-    };
+    let trunk = trunk_frame(model, config)?;
     let xyz = [0, 1, 2];
     let mut tasks = Vec::new();
     match kind {
@@ -220,14 +236,7 @@ fn plan(
         &[g.orientation_damping],
         1.0,
     ));
-    let actuated = actuated_dofs(model);
-    let joints: Vec<&str> = model
-        .joints
-        .iter()
-        .filter(|j| actuated.contains(&j.idx_v))
-        .map(|j| j.name.as_str())
-        .collect();
-    let posture = Task::joint_posture(model, &joints)?;
+    let posture = Task::joint_posture(model, &actuated_joint_names(model))?;
     tasks.push(planned(
         posture,
         g.posture_stiffness,

@@ -6,10 +6,14 @@
 //! commanded as pseudo-inputs (eqs. 43–45). [`saff`] builds the paper's three controllers
 //! (Sec. V) from it.
 
+pub mod contact_detection;
+pub mod inverse_dynamics;
 pub mod saff;
 pub mod task_force;
 pub mod whole_body;
 
+pub use contact_detection::ContactDetector;
+pub use inverse_dynamics::{InverseDynamicsController, InverseDynamicsGains};
 pub use task_force::{
     effort_limits, Allocation, AllocationSettings, ContactConstraints, ControlError, CycleTimings,
     Feedback, TaskForceController,

@@ -879,10 +879,10 @@ fn task_rows(
         map.as_slice(),
         nv,
     );
-    for r in 0..rows {
+    for (r, &acceleration) in desired.iter().enumerate() {
         let jr = jacobian_row + r;
         let drift: f64 = (0..nv).map(|c| state.jacobian[(jr, c)] * offset[c]).sum();
-        d.b[row + r] = desired[r] - state.bias[jr] - drift;
+        d.b[row + r] = acceleration - state.bias[jr] - drift;
         d.weights[row + r] = weight;
     }
 }

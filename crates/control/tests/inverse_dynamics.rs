@@ -3,141 +3,17 @@
 //! behaves like the designed second-order CoM system, a friction-limited request goes through
 //! clarabel and keeps the cone, flight and re-anchoring, typed errors, and the cycle time.
 
-use nalgebra::{DMatrix, DVector, Matrix3, Matrix6xX, UnitQuaternion, Vector3};
+use nalgebra::{DMatrix, DVector, Matrix6xX, Vector3};
 use saffron_control::task_force::actuated_dofs;
-use saffron_control::whole_body::{WholeBodyConfig, WholeBodyGains};
-use saffron_control::{
-    ContactConstraints, ControlError, InverseDynamicsController, InverseDynamicsGains,
-};
+use saffron_control::{ControlError, InverseDynamicsController, InverseDynamicsGains};
 use saffron_multibody::spatial::Se3;
-use saffron_multibody::{self as mb, load_urdf, Data, Model, Root};
+use saffron_multibody::{self as mb, Data, Model};
 use saffron_qp::QpStatus;
-use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-const DT: f64 = 1e-3;
+mod common;
 
-fn repo_path(relative: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../..")
-        .join(relative)
-}
-
-/// A robot standing in the scenarios' mild crouch, soles level on z = 0.
-struct Robot {
-    model: Model,
-    q: DVector<f64>,
-    config: WholeBodyConfig,
-}
-
-/// Hips −0.3, knees 0.6, ankles −0.3 (`scenarios/biped_fall.toml`, `g1_fall.toml`).
-const CROUCH: [(&str, f64); 6] = [
-    ("left_hip_pitch_joint", -0.3),
-    ("left_knee_joint", 0.6),
-    ("left_ankle_pitch_joint", -0.3),
-    ("right_hip_pitch_joint", -0.3),
-    ("right_knee_joint", 0.6),
-    ("right_ankle_pitch_joint", -0.3),
-];
-
-fn base_rotation(q: &DVector<f64>) -> UnitQuaternion<f64> {
-    UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q[6], q[3], q[4], q[5]))
-}
-
-fn placements(model: &Model, q: &DVector<f64>) -> Data {
-    let mut data = Data::new(model);
-    mb::forward_kinematics_positions(model, &mut data, q.as_slice());
-    mb::update_frame_placements(model, &mut data);
-    data
-}
-
-/// The base turned so that the first foot is level, then lowered so that the lowest foot
-/// frame is at z = 0.
-fn stand(model: &Model, feet: &[String], q: &mut DVector<f64>) {
-    let first = model.frame_id(&feet[0]).unwrap();
-    let data = placements(model, q);
-    let level = UnitQuaternion::from_matrix(&data.o_m_f[first].rotation.transpose());
-    let base = level * base_rotation(q);
-    let p = level * Vector3::new(q[0], q[1], q[2]);
-    q.fixed_rows_mut::<3>(0).copy_from(&p);
-    q.fixed_rows_mut::<4>(3).copy_from(&base.as_ref().coords);
-    let data = placements(model, q);
-    let lowest = feet
-        .iter()
-        .map(|f| data.o_m_f[model.frame_id(f).unwrap()].translation.z)
-        .fold(f64::INFINITY, f64::min);
-    q[2] -= lowest;
-}
-
-fn robot(urdf: &str, feet: Vec<String>, trunk: Option<&str>, sole: (f64, f64)) -> Robot {
-    let model = load_urdf(repo_path(urdf), Root::FreeFlyer).unwrap();
-    let mut q = model.neutral();
-    for (name, angle) in CROUCH {
-        let joint = &model.joints[model.joint_id(name).unwrap()];
-        q[joint.idx_q] = angle;
-    }
-    stand(&model, &feet, &mut q);
-    let config = WholeBodyConfig {
-        feet,
-        trunk: trunk.map(String::from),
-        contact: ContactConstraints {
-            friction: 0.8,
-            half_length: sole.0 / 2.0,
-            half_width: sole.1 / 2.0,
-        },
-        dt: DT,
-        gains: WholeBodyGains::default(),
-    };
-    Robot { model, q, config }
-}
-
-fn biped() -> Robot {
-    let feet = vec!["left_sole".to_string(), "right_sole".to_string()];
-    robot("models/biped.urdf", feet, None, (0.20, 0.12))
-}
-
-/// The G1 with sole-centre frames 3.5 cm ahead of and below its ankle-roll frames
-/// (`scenarios/g1_fall.toml`).
-fn g1() -> Robot {
-    let urdf = "tests/fixtures/robots/humanoid/g1_29dof_with_hand_rev_1_0.urdf";
-    let mut model = load_urdf(repo_path(urdf), Root::FreeFlyer).unwrap();
-    let mut feet = Vec::new();
-    for side in ["left", "right"] {
-        let ankle = model.frame_id(&format!("{side}_ankle_roll_link")).unwrap();
-        let offset = Se3::new(Matrix3::identity(), Vector3::new(0.035, 0.0, -0.035));
-        let name = format!("{side}_sole_centre");
-        model.add_frame(&name, ankle, &offset);
-        feet.push(name);
-    }
-    let mut q = model.neutral();
-    for (name, angle) in CROUCH {
-        let joint = &model.joints[model.joint_id(name).unwrap()];
-        q[joint.idx_q] = angle;
-    }
-    stand(&model, &feet, &mut q);
-    let config = WholeBodyConfig {
-        feet,
-        trunk: Some("pelvis".into()),
-        contact: ContactConstraints {
-            friction: 0.8,
-            half_length: 0.09,
-            half_width: 0.035,
-        },
-        dt: DT,
-        gains: WholeBodyGains::default(),
-    };
-    Robot { model, q, config }
-}
-
-fn matching_gains(robot: &Robot) -> InverseDynamicsGains {
-    InverseDynamicsGains::matching(&robot.config.gains, robot.model.total_mass())
-}
-
-fn controller(robot: &Robot, data: &mut Data) -> InverseDynamicsController {
-    let gains = matching_gains(robot);
-    let q = robot.q.as_slice();
-    InverseDynamicsController::new(&robot.model, data, &robot.config, gains, q).unwrap()
-}
+use common::{base_rotation, biped, controller, g1, matching_gains, placements, Robot, DT};
 
 /// `Sᵀ τ` (nv) from the actuated torques.
 fn generalized(model: &Model, torques: &DVector<f64>) -> DVector<f64> {
@@ -522,10 +398,12 @@ fn wrong_sizes_and_non_finite_states_are_errors() {
 
 /// Median wall-clock time of `compute` over `cycles` at the nominal state with a small joint
 /// velocity, with the path the QP took.
-fn median_cycle(robot: &Robot, cycles: usize) -> (f64, QpStatus) {
+fn median_cycle(robot: &Robot, cycles: usize, com_shift: Vector3<f64>) -> (f64, QpStatus) {
     let model = &robot.model;
     let mut data = Data::new(model);
     let mut c = controller(robot, &mut data);
+    let [x0, _, _] = *c.com_reference();
+    c.set_com_reference([x0 + com_shift, Vector3::zeros(), Vector3::zeros()]);
     let v = DVector::from_fn(model.nv, |i, _| if i < 6 { 0.0 } else { 0.01 });
     let mut times = Vec::with_capacity(cycles);
     for _ in 0..cycles {
@@ -557,7 +435,7 @@ fn median_dynamics_pass(robot: &Robot, cycles: usize) -> f64 {
 #[test]
 fn cycle_time() {
     for robot in [biped(), g1()] {
-        let (median, status) = median_cycle(&robot, 2000);
+        let (median, status) = median_cycle(&robot, 2000, Vector3::zeros());
         let pass = median_dynamics_pass(&robot, 2000);
         eprintln!(
             "{} (nv = {}): median cycle {median:.1} µs ({status:?}); the multibody pass \
@@ -566,4 +444,13 @@ fn cycle_time() {
         );
         assert_eq!(status, QpStatus::Unconstrained);
     }
+    // The clarabel path: the friction-limited request of the cone test.
+    let mut robot = biped();
+    robot.config.contact.friction = 0.05;
+    let (median, status) = median_cycle(&robot, 500, Vector3::new(0.5, 0.0, 0.0));
+    eprintln!(
+        "{} through clarabel: median cycle {median:.1} µs ({status:?})",
+        robot.model.name
+    );
+    assert!(matches!(status, QpStatus::Solved { .. }), "{status:?}");
 }

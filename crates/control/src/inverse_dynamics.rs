@@ -12,9 +12,11 @@
 //! limits `|τ| ≤ τ_max`. Cost: weighted squared errors of the task accelerations
 //! `J v̇ + J̇ v − ẍ_des` with `ẍ_des = ẍ_ref + K_p (x_ref − x) + K_d (ẋ_ref − ẋ)`:
 //! CoM (world, 3D), trunk orientation (world, 3D), the pose of every *inactive* foot (world,
-//! 6D), joint posture (low weight); plus `w_w ‖w − w_ref‖²` (`w_ref`: an equal share of the
-//! weight on each active foot, vertical; towards zero it would bias the CoM downwards by about
-//! `w_w m g`-proportional accelerations) and `ε ‖τ‖²`.
+//! 6D), joint posture (low weight); plus `w_w ‖w − w_ref‖²` (`w_ref`: an equal vertical share
+//! of the weight on each active foot; a zero reference, TSID's default, pulls the stance CoM
+//! acceleration off its desired value: 4·10⁻² m/s² on the biped at rest with `w_w` = 1e-5)
+//! and `ε ‖τ‖²`. Regularization still trades a little task accuracy (≈ 4·10⁻⁶ m/s² of CoM
+//! acceleration at rest on the biped with the default `ε`).
 //!
 //! # Elimination
 //! The equalities fix `(v̇, w)` for every `τ` as long as the active contacts are independent

@@ -15,8 +15,9 @@
 //! 6D), joint posture (low weight); plus `w_w ‖w − w_ref‖²` (`w_ref`: an equal vertical share
 //! of the weight on each active foot; a zero reference, TSID's default, pulls the stance CoM
 //! acceleration off its desired value: 4·10⁻² m/s² on the biped at rest with `w_w` = 1e-5)
-//! and `ε ‖τ‖²`. Regularization still trades a little task accuracy (≈ 4·10⁻⁶ m/s² of CoM
-//! acceleration at rest on the biped with the default `ε`).
+//! and `ε ‖τ‖²`. The regularization still trades a little task accuracy: at rest on the biped
+//! with the defaults, 3·10⁻³ m/s² of CoM acceleration (the sole moments pulled towards zero),
+//! 4·10⁻⁶ m/s² from `ε` alone.
 //!
 //! # Elimination
 //! The equalities fix `(v̇, w)` for every `τ` as long as the active contacts are independent

@@ -31,10 +31,9 @@ fn cycles(c: &mut Criterion) {
         ("scenarios/biped_fall.toml", "fall"),
         ("scenarios/biped_sine.toml", "sine"),
     ] {
-        let (mut scenario, initial, states) = scenario(file);
+        let (scenario, initial, states) = scenario(file);
         let model = &initial.model;
         for kind in [WholeBodyKind::Rcf, WholeBodyKind::AbsoluteCom] {
-            scenario.controller = kind;
             let mut data = Data::new(model);
             let mut controller = initial
                 .controller(&scenario, kind, &mut data)

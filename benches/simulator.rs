@@ -7,6 +7,7 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use saffron::control::task_force::actuated_dofs;
+use saffron::control::whole_body::WholeBodyKind;
 use saffron::multibody::Data;
 use saffron::sim::whole_body_run::{com_offset, setup};
 use saffron::sim::whole_body_scenario::WholeBodyScenario;
@@ -21,7 +22,7 @@ fn rapier_steps(c: &mut Criterion) {
         let model = &initial.model;
         let mut data = Data::new(model);
         let mut controller = initial
-            .controller(&scenario, scenario.controller, &mut data)
+            .controller(&scenario, WholeBodyKind::Rcf, &mut data)
             .expect("controller builds");
         let mut sim = initial.simulator(&scenario).expect("simulator builds");
         let actuated = actuated_dofs(model);

@@ -79,7 +79,7 @@ fn fixed_caps_leave_the_bipeds_flight_loop_unstable() {
     );
     let report = fixed.loop_design();
     println!("biped, fixed caps: {report:?}");
-    assert!(report.flight_radius > 1.5, "{report:?}");
+    assert!(report.flight.fast_radius > 1.5, "{report:?}");
 }
 
 #[test]
@@ -87,13 +87,17 @@ fn designed_caps_make_every_humanoids_sampled_loop_stable() {
     let limit = 1.0 + STABILITY_TOLERANCE;
     for scenario in ["scenarios/biped_fall.toml", "scenarios/g1_fall.toml"] {
         let bounds = WholeBodyScenario::load(&repo_path(scenario)).expect("scenario").gains;
-        for kind in [WholeBodyKind::Rcf, WholeBodyKind::AbsoluteCom] {
+        for kind in [
+            WholeBodyKind::Rcf,
+            WholeBodyKind::JointImpedance,
+            WholeBodyKind::AbsoluteCom,
+        ] {
             let controller = design(scenario, kind, SamplingDesign::Analyzed { gain_margin: 1.5 });
             let report = controller.loop_design();
             println!("{scenario} {}: {report:?}", kind.name());
-            assert!(report.stance_radius <= limit, "{report:?}");
-            if kind == WholeBodyKind::Rcf {
-                assert!(report.flight_radius <= limit, "{report:?}");
+            assert!(report.stance.fast_radius <= limit, "{report:?}");
+            if kind != WholeBodyKind::AbsoluteCom {
+                assert!(report.flight.fast_radius <= limit, "{report:?}");
             }
             assert!(report.damping_cap <= bounds.damping_cap);
             assert!(report.stiffness_cap <= bounds.stiffness_cap);

@@ -6,7 +6,7 @@
 mod common;
 
 use common::repo_path;
-use saffron::control::whole_body::WholeBodyKind;
+use saffron::sim::loop_controller::ControllerKind;
 use saffron::sim::whole_body_run::{run_whole_body, WholeBodyRun};
 use saffron::sim::whole_body_scenario::WholeBodyScenario;
 
@@ -68,7 +68,7 @@ fn absolute_com_loses_its_posture_in_the_fall() {
     let run = run("scenarios/biped_fall_absolute_com.toml", None);
     let scenario =
         WholeBodyScenario::load(&repo_path("scenarios/biped_fall_absolute_com.toml")).unwrap();
-    assert_eq!(scenario.controller, WholeBodyKind::AbsoluteCom);
+    assert_eq!(scenario.controller, ControllerKind::AbsoluteCom);
     let worst = run.rows.iter().map(|r| r.rel_error).fold(0.0, f64::max);
     let tilt = run.rows.iter().map(tilt_deg).fold(0.0, f64::max);
     eprintln!("absolute-com: max rel error {worst:.3} m, max tilt {tilt:.1}°");

@@ -13,6 +13,7 @@ use nalgebra::{DMatrix, DVector, Matrix6xX};
 use saffron::control::task_force::actuated_dofs;
 use saffron::multibody::spatial::{log3, Se3};
 use saffron::multibody::{self as mb, Data, Model};
+use saffron::control::whole_body::WholeBodyKind;
 use saffron::sim::whole_body_run::{base_rotation, setup, Setup};
 use saffron::sim::whole_body_scenario::WholeBodyScenario;
 
@@ -93,7 +94,7 @@ fn trunk_pitch_after_kick(stiffness_cap: f64, dt: f64) -> (f64, f64) {
     let model = &setup.model;
     let mut data = Data::new(model);
     let mut controller = setup
-        .controller(&scenario, scenario.controller, &mut data)
+        .controller(&scenario, WholeBodyKind::Rcf, &mut data)
         .unwrap();
     let mut q = setup.q_nominal.clone();
     let mut v = DVector::from_fn(model.nv, |i, _| {

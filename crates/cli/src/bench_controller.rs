@@ -68,8 +68,14 @@ pub fn run(
     }
     let model = &initial.model;
     let mut data = Data::new(model);
+    let kind = scenario.controller.whole_body().ok_or_else(|| {
+        format!(
+            "{name}: [controller] kind = \"{}\": the benchmark times the task-force controllers (rcf, joint-impedance, absolute-com)",
+            scenario.controller.name()
+        )
+    })?;
     let mut controller = initial
-        .controller(&scenario, scenario.controller, &mut data)
+        .controller(&scenario, kind, &mut data)
         .map_err(|e| format!("{name}: {e}"))?;
     let mut cycles = Vec::with_capacity(states.len() * rounds);
     let mut phases = [Vec::new(), Vec::new(), Vec::new()];

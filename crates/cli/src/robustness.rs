@@ -1,10 +1,8 @@
-//! `saffron robustness SCENARIO.toml`: the contact-robustness benchmark. For each drop height
-//! and each of N random initial perturbations (base offset, joint offsets, a push; see
-//! [`perturbation`]), the
-//! scenario's fall is run under whole-body RCF and under the absolute-CoM baseline with the
-//! *same* perturbation; a trial counts if the robot stands again: in the last second of the run
-//! both feet are down, the relative CoM-to-stance-foot error is below 1 cm and the trunk tilt
-//! below 10°.
+//! `saffron robustness SCENARIO.toml`: the contact-robustness benchmark. For each drop height,
+//! each controller and each of N random initial perturbations ([`perturbation`]; trial `i`
+//! gets the same perturbation under every controller and drop), the scenario's fall is run in
+//! rapier and judged by a task-agnostic criterion ([`outcome`]). Shares come with Wilson 95 %
+//! intervals; trials run on every core and the table is the same for the same seed.
 
 use crate::run::write_atomically;
 use clap::Args;
@@ -12,8 +10,10 @@ use plotters::prelude::*;
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use saffron_control::task_force::actuated_dofs;
-use saffron_control::whole_body::WholeBodyKind;
-use saffron_sim::whole_body_run::{run_whole_body, setup, WholeBodyRun};
+use saffron_control::whole_body::SamplingDesign;
+use saffron_multibody::Data;
+use saffron_sim::loop_controller::ControllerKind;
+use saffron_sim::whole_body_run::{run_whole_body, setup, WholeBodyRow, WholeBodyRun};
 use saffron_sim::whole_body_scenario::{Perturbation, WholeBodyScenario};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -21,112 +21,181 @@ use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
+use std::time::Instant;
+
+/// Most trials per cell, and most cells × trials in one run (bounded work).
+const MAX_TRIALS: usize = 100_000;
+const MAX_RUNS: usize = 10_000_000;
 
 #[derive(Args)]
 pub struct RobustnessArgs {
     /// A whole-body scenario whose ground breaks away (e.g. scenarios/biped_fall.toml).
     scenario: PathBuf,
     /// Drop heights, m.
-    #[arg(long, value_delimiter = ',', default_value = "0,0.05,0.1,0.2,0.4,0.8")]
+    #[arg(long, value_delimiter = ',', default_value = "0,0.2,0.4,0.6,0.8,1.0,1.2")]
     drops: Vec<f64>,
-    /// Random initial perturbations per drop height (each drop also runs once unperturbed).
-    #[arg(long, default_value_t = 10)]
+    /// Controllers to compare: rcf, rcf-switching, inverse-dynamics, joint-impedance,
+    /// absolute-com.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "rcf,rcf-switching,inverse-dynamics,joint-impedance"
+    )]
+    controllers: Vec<String>,
+    /// Random initial perturbations per drop height and controller.
+    #[arg(long, default_value_t = 20)]
     trials: usize,
     /// Seed of the perturbations.
     #[arg(long, default_value_t = 2026)]
     seed: u64,
+    /// Largest horizontal push, m/s (each axis uniform in ±push).
+    #[arg(long, default_value_t = 0.1)]
+    push: f64,
     /// Write one CSV row per trial here.
     #[arg(long)]
     csv: Option<PathBuf>,
     /// Write the share of trials that stand again over the drop height as SVG here.
     #[arg(long)]
     plot: Option<PathBuf>,
+    /// Print the table as JSON.
+    #[arg(long)]
+    json: bool,
 }
 
-const CONTROLLERS: [WholeBodyKind; 2] = [WholeBodyKind::Rcf, WholeBodyKind::AbsoluteCom];
+/// What "stands again" means, as printed with the table.
+pub const CRITERION: &str = "over the last second: trunk tilt < 10°, only the feet touch the ground, the CoM's ground projection inside the support polygon, |v_com| < 5 cm/s";
 
-/// How a trial ended, over its last second.
-#[derive(Clone, Copy, Debug, Default)]
+/// How a trial ended, and how it landed.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Outcome {
     pub stands_again: bool,
-    /// Largest relative CoM-to-stance-foot error, m.
-    pub rel_error: f64,
-    /// Largest trunk tilt, degrees.
+    /// Largest trunk tilt over the last second, degrees.
     pub tilt_deg: f64,
-    /// Fewest feet on the ground.
-    pub feet: usize,
+    /// Largest |v_com| over the last second, m/s.
+    pub com_speed: f64,
+    /// Peak vertical ground force after the break over the robot's weight.
+    pub peak_force_ratio: f64,
+    /// Time with some torque at its limit, s.
+    pub saturated_s: f64,
+    /// Lowest CoM height above the ground it ends on, m.
+    pub lowest_com: f64,
+    /// Time from the landing until the criterion's conditions last held without a break, s
+    /// (NaN when they never settle).
+    pub settling_s: f64,
 }
 
-/// Whether the run ends standing: the last second on all feet, error < 1 cm, tilt < 10°.
-pub fn outcome(run: &WholeBodyRun, feet: usize) -> Outcome {
+/// The conditions of the criterion at one step.
+fn upright(row: &WholeBodyRow) -> bool {
+    row.base_roll.hypot(row.base_pitch).to_degrees() < 10.0
+        && row.other_contacts == 0
+        && row.feet_in_contact > 0
+        && row.com_over_support
+        && row.com_velocity.norm() < 0.05
+}
+
+/// Judges a run: it stands again when [`upright`] holds over its whole last second.
+pub fn outcome(run: &WholeBodyRun, weight: f64, drop: f64, dt: f64) -> Outcome {
     let Some(last) = run.rows.last() else {
         return Outcome::default();
     };
-    let tail: Vec<_> = run.rows.iter().filter(|r| r.t > last.t - 1.0).collect();
-    let rel_error = tail.iter().map(|r| r.rel_error).fold(0.0, f64::max);
-    let tilt_deg = tail
+    let tail = run.rows.iter().filter(|r| r.t > last.t - 1.0);
+    let after_break = |r: &&WholeBodyRow| run.break_time.is_none_or(|tb| r.t > tb);
+    let ground = run.break_time.map_or(0.0, |_| -drop);
+    let settled_from = run
+        .rows
         .iter()
-        .map(|r| r.base_roll.hypot(r.base_pitch).to_degrees())
-        .fold(0.0, f64::max);
-    let min_feet = tail.iter().map(|r| r.feet_in_contact).min().unwrap_or(0);
+        .rposition(|r| !upright(r))
+        .map_or(0.0, |i| run.rows.get(i + 1).map_or(f64::NAN, |r| r.t));
+    let landing = run.landing.or(run.break_time).unwrap_or(0.0);
     Outcome {
-        stands_again: run.error.is_none()
-            && min_feet == feet
-            && rel_error < 0.01
-            && tilt_deg < 10.0,
-        rel_error,
-        tilt_deg,
-        feet: min_feet,
+        stands_again: run.error.is_none() && tail.clone().all(upright),
+        tilt_deg: tail
+            .clone()
+            .map(|r| r.base_roll.hypot(r.base_pitch).to_degrees())
+            .fold(0.0, f64::max),
+        com_speed: tail.map(|r| r.com_velocity.norm()).fold(0.0, f64::max),
+        peak_force_ratio: run
+            .rows
+            .iter()
+            .filter(after_break)
+            .map(|r| r.ground_force / weight)
+            .fold(0.0, f64::max),
+        saturated_s: run.rows.iter().filter(|r| r.max_tau_ratio >= 0.999).count() as f64 * dt,
+        lowest_com: run
+            .rows
+            .iter()
+            .map(|r| r.com.z - ground)
+            .fold(f64::INFINITY, f64::min),
+        settling_s: (settled_from - landing).max(0.0),
     }
 }
 
-/// A random perturbation: base offset ±1 cm horizontally and up to 1 cm up, ±0.03 rad on every
-/// actuated joint, a push of the whole robot up to ±0.1 m/s along each horizontal axis. (A
-/// standing robot cannot absorb much more without a step: with the linear inverted pendulum's
-/// `ω₀ = √(g/z_com)` ≈ 3.3 s⁻¹, 0.3 m/s forward moves the capture point 9 cm, past the toes.)
-fn perturbation(rng: &mut StdRng, joints: &[String]) -> Perturbation {
+/// Wilson score interval (95 %) of `k` successes in `n` trials.
+pub fn wilson(k: usize, n: usize) -> (f64, f64) {
+    if n == 0 {
+        return (0.0, 1.0);
+    }
+    let (k, n, z) = (k as f64, n as f64, 1.959_963_984_540_054);
+    let p = k / n;
+    let centre = p + z * z / (2.0 * n);
+    let half = z * (p * (1.0 - p) / n + z * z / (4.0 * n * n)).sqrt();
+    let denominator = 1.0 + z * z / n;
+    (
+        ((centre - half) / denominator).max(0.0),
+        ((centre + half) / denominator).min(1.0),
+    )
+}
+
+/// A random perturbation, the same for trial `index` whatever the controller and the drop:
+/// base offset ±1 cm horizontally and up to 1 cm up, ±0.03 rad on every actuated joint, a push
+/// of the whole robot up to ±`push` m/s along each horizontal axis. (A standing robot cannot
+/// absorb much more than 0.1 m/s without a step: with the linear inverted pendulum's
+/// `ω₀ = √(g/z_com)` ≈ 3.3 s⁻¹, 0.3 m/s moves the capture point 9 cm, past the toes.)
+fn perturbation(seed: u64, index: usize, joints: &[String], push: f64) -> Perturbation {
+    let mut rng = StdRng::seed_from_u64(seed ^ (index as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15));
     let mut joint_offsets = BTreeMap::new();
     for name in joints {
         joint_offsets.insert(name.clone(), rng.random_range(-0.03..0.03));
     }
+    let mut horizontal = || {
+        if push > 0.0 {
+            rng.random_range(-push..push)
+        } else {
+            0.0
+        }
+    };
+    let base_velocity = [horizontal(), horizontal(), 0.0];
     Perturbation {
         base_offset: [
             rng.random_range(-0.01..0.01),
             rng.random_range(-0.01..0.01),
             rng.random_range(0.0..0.01),
         ],
-        base_velocity: [
-            rng.random_range(-0.1..0.1),
-            rng.random_range(-0.1..0.1),
-            0.0,
-        ],
+        base_velocity,
         joint_offsets,
     }
 }
 
-/// One trial: a drop height, a perturbation, a controller.
+/// One cell's trial: drop index, controller index, trial index.
+#[derive(Clone, Copy, Debug)]
 struct Trial {
     drop: usize,
-    index: usize,
     controller: usize,
-    scenario: WholeBodyScenario,
+    index: usize,
 }
 
-/// Draws `done / total` on one terminal line.
-fn progress(done: usize, total: usize) {
-    let width = 40;
-    let filled = done * width / total.max(1);
-    eprint!(
-        "\rrobustness [{}{}] {done}/{total}",
-        "#".repeat(filled),
-        ".".repeat(width - filled)
-    );
-    if done == total {
-        eprintln!();
-    }
+/// The benchmark's inputs, checked.
+struct Plan {
+    name: String,
+    breaks_at: f64,
+    controllers: Vec<ControllerKind>,
+    /// Each controller's scenario with its sampling caps designed once, at the nominal state.
+    templates: Vec<WholeBodyScenario>,
+    joints: Vec<String>,
+    weight: f64,
 }
 
-pub fn run(args: &RobustnessArgs) -> Result<String, String> {
+fn plan(args: &RobustnessArgs) -> Result<Plan, String> {
     let base = WholeBodyScenario::load(&args.scenario).map_err(|e| e.to_string())?;
     let name = args.scenario.display().to_string();
     let Some((breaks_at, _)) = base.ground else {
@@ -134,123 +203,224 @@ pub fn run(args: &RobustnessArgs) -> Result<String, String> {
             "{name}: robustness needs a [ground] that breaks away"
         ));
     };
-    if args.trials == 0 || args.drops.is_empty() {
-        return Err("--trials and --drops must not be empty".into());
+    if args.trials == 0 || args.trials > MAX_TRIALS {
+        return Err(format!("--trials {}: between 1 and {MAX_TRIALS}", args.trials));
+    }
+    if args.drops.is_empty() {
+        return Err("--drops must not be empty".into());
     }
     if let Some(d) = args.drops.iter().find(|d| !d.is_finite() || **d < 0.0) {
         return Err(format!("--drops: {d} is not a height ≥ 0"));
     }
-    let model = setup(&base).map_err(|e| format!("{name}: {e}"))?.model;
-    let joints: Vec<String> = model
+    if !args.push.is_finite() || args.push < 0.0 {
+        return Err(format!("--push: {} is not a speed ≥ 0", args.push));
+    }
+    let controllers = args
+        .controllers
+        .iter()
+        .map(|c| {
+            ControllerKind::parse(c).ok_or_else(|| {
+                let all: Vec<&str> = ControllerKind::ALL.iter().map(|k| k.name()).collect();
+                format!("--controllers: \"{c}\" is not one of {}", all.join(", "))
+            })
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let runs = args
+        .drops
+        .len()
+        .checked_mul(controllers.len())
+        .and_then(|n| n.checked_mul(args.trials));
+    if runs.is_none_or(|n| n > MAX_RUNS || n == 0) {
+        return Err(format!(
+            "--drops × --controllers × --trials: at most {MAX_RUNS} runs, at least one"
+        ));
+    }
+    let nominal = setup(&base).map_err(|e| format!("{name}: {e}"))?;
+    let model = &nominal.model;
+    let actuated = actuated_dofs(model);
+    let joints = model
         .joints
         .iter()
-        .filter(|j| actuated_dofs(&model).contains(&j.idx_v))
+        .filter(|j| actuated.contains(&j.idx_v))
         .map(|j| j.name.clone())
         .collect();
-    let mut rng = StdRng::seed_from_u64(args.seed);
-    let mut trials = Vec::new();
-    for (drop, &height) in args.drops.iter().enumerate() {
-        // Trial 0 is the unperturbed run; trials 1..=N are perturbed.
-        for index in 0..=args.trials {
-            let p = if index == 0 {
-                Perturbation::default()
-            } else {
-                perturbation(&mut rng, &joints)
-            };
-            for (controller, &kind) in CONTROLLERS.iter().enumerate() {
-                let mut scenario = base.clone();
-                scenario.ground = Some((breaks_at, height));
-                scenario.controller = kind;
-                scenario.perturbation = p.clone();
-                trials.push(Trial {
-                    drop,
-                    index,
-                    controller,
-                    scenario,
-                });
-            }
+    let mut templates = Vec::new();
+    for &kind in &controllers {
+        let mut scenario = base.clone();
+        scenario.controller = kind;
+        let mut data = Data::new(model);
+        let built = nominal
+            .loop_controller(&scenario, kind, &mut data)
+            .map_err(|e| format!("{name}: {}: {e}", kind.name()))?;
+        if let Some(design) = built.loop_design() {
+            scenario.gains.stiffness_cap = design.stiffness_cap;
+            scenario.gains.damping_cap = design.damping_cap;
+            scenario.gains.sampling = SamplingDesign::Fixed;
         }
+        templates.push(scenario);
     }
-    let outcomes = run_trials(&trials, base.feet.len())?;
-    let mut csv = String::from(
-        "drop,trial,controller,stands_again,rel_error_last_s,tilt_deg_last_s,min_feet_last_s\n",
-    );
-    let mut table = BTreeMap::new();
-    let mut nominal = BTreeMap::new();
+    Ok(Plan {
+        name,
+        breaks_at,
+        weight: model.total_mass() * -model.gravity.z,
+        controllers,
+        templates,
+        joints,
+    })
+}
+
+/// Per-cell counts of the trials that stood again.
+type Table = BTreeMap<(usize, usize), usize>;
+
+pub fn run(args: &RobustnessArgs) -> Result<String, String> {
+    let plan = plan(args)?;
+    let trials: Vec<Trial> = (0..args.drops.len())
+        .flat_map(|drop| {
+            (0..plan.controllers.len()).flat_map(move |controller| {
+                (0..args.trials).map(move |index| Trial {
+                    drop,
+                    controller,
+                    index,
+                })
+            })
+        })
+        .collect();
+    let outcomes = run_trials(&plan, args, &trials)?;
+    let mut csv = String::from("drop,trial,controller,stands_again,tilt_deg_last_s,com_speed_last_s,peak_force_over_weight,saturated_s,lowest_com_m,settling_s\n");
+    let mut table = Table::new();
     for (trial, o) in trials.iter().zip(&outcomes) {
-        let kind = CONTROLLERS[trial.controller];
         let _ = writeln!(
             csv,
-            "{},{},{},{},{:.5},{:.2},{}",
+            "{},{},{},{},{:.2},{:.4},{:.2},{:.3},{:.4},{:.3}",
             args.drops[trial.drop],
             trial.index,
-            kind.name(),
+            plan.controllers[trial.controller].name(),
             o.stands_again,
-            o.rel_error,
             o.tilt_deg,
-            o.feet
+            o.com_speed,
+            o.peak_force_ratio,
+            o.saturated_s,
+            o.lowest_com,
+            o.settling_s
         );
-        if trial.index == 0 {
-            nominal.insert((trial.drop, trial.controller), o.stands_again);
-        } else {
-            *table
-                .entry((trial.drop, trial.controller))
-                .or_insert(0usize) += usize::from(o.stands_again);
-        }
+        *table.entry((trial.drop, trial.controller)).or_insert(0) += usize::from(o.stands_again);
     }
     if let Some(path) = &args.csv {
         write_atomically(path, |tmp| {
             std::fs::write(tmp, &csv).map_err(|e| e.to_string())
         })?;
     }
-    let share = |drop: usize, controller: usize| {
-        table.get(&(drop, controller)).copied().unwrap_or(0) as f64 / args.trials as f64
-    };
     if let Some(path) = &args.plot {
-        write_atomically(path, |tmp| plot(tmp, &args.drops, &share, &name))?;
+        write_atomically(path, |tmp| plot(tmp, &plan, args, &table))?;
     }
-    let mut text = format!(
-        "{name}: stands again after the ground breaks at {breaks_at} s — unperturbed run, and share of {} perturbed trials\n\n",
-        args.trials
-    );
-    text += "| drop [m] | rcf unperturbed | rcf perturbed | absolute-com unperturbed | absolute-com perturbed |\n|---|---|---|---|---|\n";
-    for (i, d) in args.drops.iter().enumerate() {
-        let cell = |c: usize| {
-            let n = table.get(&(i, c)).copied().unwrap_or(0);
-            let yes = nominal.get(&(i, c)).copied().unwrap_or(false);
-            format!(
-                "{} | {n}/{} ({:.0} %)",
-                if yes { "yes" } else { "no" },
-                args.trials,
-                100.0 * share(i, c)
-            )
-        };
-        let _ = writeln!(text, "| {d} | {} | {} |", cell(0), cell(1));
+    if args.json {
+        return Ok(json(&plan, args, &table));
     }
-    Ok(text.trim_end().to_string())
+    Ok(markdown(&plan, args, &table))
 }
 
-/// Runs every trial on all cores.
-fn run_trials(trials: &[Trial], feet: usize) -> Result<Vec<Outcome>, String> {
+/// The shortest decimal string of a drop height ("0.8", "1", "0.05").
+fn drop_key(d: f64) -> String {
+    format!("{d}")
+}
+
+fn json(plan: &Plan, args: &RobustnessArgs, table: &Table) -> String {
+    let mut controllers = serde_json::Map::new();
+    for (c, kind) in plan.controllers.iter().enumerate() {
+        let mut cells = serde_json::Map::new();
+        for (d, &drop) in args.drops.iter().enumerate() {
+            let stood = table.get(&(d, c)).copied().unwrap_or(0);
+            let (lo, hi) = wilson(stood, args.trials);
+            let round = |x: f64| (x * 1e4).round() / 1e4;
+            cells.insert(
+                drop_key(drop),
+                serde_json::json!({"stood": stood, "trials": args.trials, "ci95": [round(lo), round(hi)]}),
+            );
+        }
+        controllers.insert(kind.name().into(), cells.into());
+    }
+    serde_json::json!({
+        "scenario": plan.name,
+        "criterion": CRITERION,
+        "seed": args.seed,
+        "push": args.push,
+        "controllers": controllers,
+    })
+    .to_string()
+}
+
+fn markdown(plan: &Plan, args: &RobustnessArgs, table: &Table) -> String {
+    let mut text = format!(
+        "{}: stands again after the ground breaks at {} s, of {} perturbed trials per cell (Wilson 95 % interval)\ncriterion: {CRITERION}\n\n| drop [m] |",
+        plan.name, plan.breaks_at, args.trials
+    );
+    for kind in &plan.controllers {
+        let _ = write!(text, " {} |", kind.name());
+    }
+    text += "\n|---|";
+    text += &"---|".repeat(plan.controllers.len());
+    text += "\n";
+    for (d, drop) in args.drops.iter().enumerate() {
+        let _ = write!(text, "| {drop} |");
+        for c in 0..plan.controllers.len() {
+            let stood = table.get(&(d, c)).copied().unwrap_or(0);
+            let (lo, hi) = wilson(stood, args.trials);
+            let _ = write!(
+                text,
+                " {stood}/{} ({:.0}–{:.0} %) |",
+                args.trials,
+                100.0 * lo,
+                100.0 * hi
+            );
+        }
+        text += "\n";
+    }
+    text.trim_end().to_string()
+}
+
+/// Draws `done / total` and the time left on one terminal line.
+fn progress(done: usize, total: usize, started: Instant) {
+    let width = 40;
+    let filled = done * width / total.max(1);
+    let elapsed = started.elapsed().as_secs_f64();
+    let left = elapsed / done.max(1) as f64 * (total - done) as f64;
+    eprint!(
+        "\rrobustness [{}{}] {done}/{total}, {:.0} s left   ",
+        "#".repeat(filled),
+        ".".repeat(width - filled),
+        left
+    );
+    if done == total {
+        eprintln!();
+    }
+}
+
+/// Runs every trial on all cores, each built when a worker takes it.
+fn run_trials(plan: &Plan, args: &RobustnessArgs, trials: &[Trial]) -> Result<Vec<Outcome>, String> {
     let next = AtomicUsize::new(0);
     let done = AtomicUsize::new(0);
     let results = Mutex::new(vec![Ok(Outcome::default()); trials.len()]);
     let show = std::io::stderr().is_terminal();
     let workers = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let started = Instant::now();
     std::thread::scope(|scope| {
         for _ in 0..workers {
             scope.spawn(|| loop {
                 let i = next.fetch_add(1, Ordering::Relaxed);
-                let Some(trial) = trials.get(i) else { break };
-                let outcome = run_whole_body(&trial.scenario)
-                    .map(|run| outcome(&run, feet))
-                    .map_err(|e| e.to_string());
+                let Some(&trial) = trials.get(i) else { break };
+                let drop = args.drops[trial.drop];
+                let mut scenario = plan.templates[trial.controller].clone();
+                scenario.ground = Some((plan.breaks_at, drop));
+                scenario.perturbation = perturbation(args.seed, trial.index, &plan.joints, args.push);
+                let outcome = run_whole_body(&scenario)
+                    .map(|run| outcome(&run, plan.weight, drop, scenario.dt))
+                    .map_err(|e| format!("{}: {e}", plan.name));
                 if let Ok(mut r) = results.lock() {
                     r[i] = outcome;
                 }
                 let finished = done.fetch_add(1, Ordering::Relaxed) + 1;
                 if show {
-                    progress(finished, trials.len());
+                    progress(finished, trials.len(), started);
                 }
             });
         }
@@ -262,47 +432,62 @@ fn run_trials(trials: &[Trial], feet: usize) -> Result<Vec<Outcome>, String> {
         .collect()
 }
 
-fn plot(
-    path: &Path,
-    drops: &[f64],
-    share: &dyn Fn(usize, usize) -> f64,
-    title: &str,
-) -> Result<(), String> {
+fn plot(path: &Path, plan: &Plan, args: &RobustnessArgs, table: &Table) -> Result<(), String> {
     let text = |e: &dyn std::fmt::Display| e.to_string();
     let root = SVGBackend::new(path, (800, 500)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| text(&e))?;
-    let max_drop = drops.iter().copied().fold(0.0, f64::max).max(0.1) * 1.05;
+    let max_drop = args.drops.iter().copied().fold(0.0, f64::max).max(0.1) * 1.05;
     let mut chart = ChartBuilder::on(&root)
         .caption(
-            format!("Stands again after losing the ground — {title}"),
+            format!("Stands again after losing the ground — {}", plan.name),
             ("sans-serif", 20),
         )
         .margin(15)
         .x_label_area_size(45)
         .y_label_area_size(60)
-        .build_cartesian_2d(0.0..max_drop, 0.0..105.0)
+        .build_cartesian_2d(-0.02..max_drop, 0.0..105.0)
         .map_err(|e| text(&e))?;
     chart
         .configure_mesh()
         .x_desc("drop height [m]")
-        .y_desc("trials standing again [%]")
+        .y_desc("trials standing again [%] (bars: Wilson 95 %)")
         .draw()
         .map_err(|e| text(&e))?;
-    let colors = [RGBColor(31, 119, 180), RGBColor(200, 35, 40)];
-    for (c, kind) in CONTROLLERS.iter().enumerate() {
-        let points: Vec<(f64, f64)> = drops
+    let colors = [
+        RGBColor(31, 119, 180),
+        RGBColor(255, 127, 14),
+        RGBColor(44, 160, 44),
+        RGBColor(148, 103, 189),
+        RGBColor(200, 35, 40),
+    ];
+    for (c, kind) in plan.controllers.iter().enumerate() {
+        let color = colors[c % colors.len()];
+        let cells: Vec<(f64, f64, f64, f64)> = args
+            .drops
             .iter()
             .enumerate()
-            .map(|(i, &d)| (d, 100.0 * share(i, c)))
+            .map(|(d, &drop)| {
+                let stood = table.get(&(d, c)).copied().unwrap_or(0);
+                let (lo, hi) = wilson(stood, args.trials);
+                let share = stood as f64 / args.trials as f64;
+                (drop, 100.0 * share, 100.0 * lo, 100.0 * hi)
+            })
             .collect();
-        let color = colors[c];
         chart
-            .draw_series(LineSeries::new(points.clone(), color.stroke_width(3)))
+            .draw_series(LineSeries::new(
+                cells.iter().map(|&(x, y, _, _)| (x, y)),
+                color.stroke_width(3),
+            ))
             .map_err(|e| text(&e))?
             .label(kind.name())
             .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], color.stroke_width(3)));
         chart
-            .draw_series(points.iter().map(|&p| Circle::new(p, 5, color.filled())))
+            .draw_series(cells.iter().map(|&(x, _, lo, hi)| {
+                PathElement::new([(x, lo), (x, hi)], color.stroke_width(1))
+            }))
+            .map_err(|e| text(&e))?;
+        chart
+            .draw_series(cells.iter().map(|&(x, y, _, _)| Circle::new((x, y), 4, color.filled())))
             .map_err(|e| text(&e))?;
     }
     chart
@@ -312,4 +497,43 @@ fn plot(
         .draw()
         .map_err(|e| text(&e))?;
     root.present().map_err(|e| text(&e))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wilson_intervals_match_published_values() {
+        // Wilson (1927) / Newcombe (1998) table: 81/263 → 0.2553–0.3662; 0/10 → 0–0.2775.
+        let (lo, hi) = wilson(81, 263);
+        assert!((lo - 0.2553).abs() < 1e-4 && (hi - 0.3662).abs() < 1e-4, "{lo} {hi}");
+        let (lo, hi) = wilson(0, 10);
+        assert!(lo == 0.0 && (hi - 0.2775).abs() < 1e-4, "{hi}");
+        let (lo, hi) = wilson(10, 10);
+        assert!((lo - 0.7225).abs() < 1e-4 && hi == 1.0, "{lo}");
+    }
+
+    #[test]
+    fn drop_keys_are_the_shortest_decimals() {
+        assert_eq!(drop_key(0.8), "0.8");
+        assert_eq!(drop_key(1.0), "1");
+        assert_eq!(drop_key(0.0), "0");
+        assert_eq!(drop_key(1.2), "1.2");
+    }
+
+    #[test]
+    fn a_trial_has_one_perturbation_whatever_the_order() {
+        let joints = vec!["a".to_string(), "b".to_string()];
+        assert_eq!(
+            perturbation(7, 3, &joints, 0.1),
+            perturbation(7, 3, &joints, 0.1)
+        );
+        assert_ne!(
+            perturbation(7, 3, &joints, 0.1),
+            perturbation(7, 4, &joints, 0.1)
+        );
+        let p = perturbation(7, 5, &joints, 0.3);
+        assert!(p.base_velocity[0].abs() <= 0.3 && p.base_velocity[2] == 0.0);
+    }
 }

@@ -183,6 +183,13 @@ fn whole_body_summary(scenario: &WholeBodyScenario, run: &WholeBodyRun) -> Strin
         run.rows.len().saturating_sub(1),
         scenario.dt
     );
+    if let Some(d) = run.loop_design {
+        let _ = writeln!(
+            text,
+            "sampled loop (stiffness cap {:.3}, damping cap {:.3}): fast modes' spectral radius {:.4} in flight, {:.4} in stance; slow modes' growth rate {:+.2}/s in flight, {:+.2}/s in stance",
+            d.stiffness_cap, d.damping_cap, d.flight.fast_radius, d.stance.fast_radius, d.flight.slow_growth, d.stance.slow_growth
+        );
+    }
     if let Some(t) = run.break_time {
         let _ = writeln!(text, "ground breaks at {t} s");
     }

@@ -26,6 +26,10 @@ use saffron_multibody::{self as mb, Data, JointKind, Model};
 /// split the conserved quantities' eigenvalues (at one) by about `√ε` of their error.
 pub const STABILITY_TOLERANCE: f64 = 1e-4;
 
+/// Relative size below which the QR iteration takes a subdiagonal entry as zero (machine
+/// epsilon stalls on the clustered eigenvalues of these maps).
+const SCHUR_TOLERANCE: f64 = 1e-12;
+
 /// Step of the central differences, in the tangent space.
 const STEP: f64 = 1e-6;
 
@@ -53,7 +57,109 @@ where
     }
 }
 
-/// Spectral radius of the sampled loop's one-step Jacobian at `(q, v)`.
+/// Modes whose eigenvalue turns by more than this per step (`|ln λ| > 0.1`: faster than
+/// 100 rad/s at a 1 ms period) are the *fast* modes, the ones sampling can destabilize.
+pub const FAST_MODE: f64 = 0.1;
+
+/// The sampled loop's spectrum, summarized.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct LoopSpectrum {
+    /// Largest `|λ|` over the fast modes (`|ln λ| > FAST_MODE`): above one, sampling makes
+    /// the loop unstable.
+    pub fast_radius: f64,
+    /// Largest `Re(ln λ)/dt` over the slow modes, 1/s: the continuous-time growth rate of the
+    /// slowest-diverging motion (positive: it grows, whatever the sampling).
+    pub slow_growth: f64,
+}
+
+/// The spectrum of the sampled loop's one-step Jacobian at `(q, v)`. In stance the map is
+/// taken on the states that keep the contacts still (the others only add eigenvalues at zero,
+/// for velocities the contacts stop, and at one, for position drift the welds never correct).
+pub fn spectrum(
+    model: &Model,
+    plant: &Plant,
+    dt: f64,
+    q: &[f64],
+    v: &[f64],
+    policy: &mut impl Policy,
+) -> Result<LoopSpectrum, ControlError> {
+    let jacobian = one_step_jacobian(model, plant, dt, q, v, policy)?;
+    let tangent = match plant {
+        Plant::Stance { contacts } if !contacts.is_empty() => contact_null_space(model, contacts, q),
+        _ => DMatrix::identity(model.nv, model.nv),
+    };
+    // With the contacts welded, every step's velocity keeps them still and so, to first order,
+    // does every position it reaches: B = diag(V, V) spans an invariant subspace (V a basis of
+    // the motions that keep the contacts still, all motions in flight), and Bᵀ Φ B is Φ on it.
+    let (nv, k) = (model.nv, tangent.ncols());
+    let mut basis = DMatrix::zeros(2 * nv, 2 * k);
+    basis.view_mut((0, 0), (nv, k)).copy_from(&tangent);
+    basis.view_mut((nv, k), (nv, k)).copy_from(&tangent);
+    let mut reduced = basis.transpose() * &jacobian * &basis;
+    // Balanced units, velocities as `dt · v`: a similarity, the same eigenvalues.
+    reduced.view_mut((0, k), (k, k)).scale_mut(1.0 / dt);
+    reduced.view_mut((k, 0), (k, k)).scale_mut(dt);
+    Ok(summarize(&reduced, dt))
+}
+
+/// An orthonormal basis (nv × (nv − rank J_c)) of the velocities that keep the contacts still.
+fn contact_null_space(model: &Model, contacts: &[usize], q: &[f64]) -> DMatrix<f64> {
+    let nv = model.nv;
+    let mut data = Data::new(model);
+    mb::compute_joint_jacobians(model, &mut data, q);
+    let mut jc = DMatrix::zeros(6 * contacts.len(), nv);
+    let mut frame_jacobian = Matrix6xX::zeros(nv);
+    for (c, &frame) in contacts.iter().enumerate() {
+        mb::frame_jacobian(model, &data, frame, &mut frame_jacobian);
+        jc.view_mut((6 * c, 0), (6, nv)).copy_from(&frame_jacobian);
+    }
+    // Right singular vectors of the zero singular values.
+    let svd = jc.transpose().svd(true, false);
+    let u = svd.u.expect("requested");
+    let scale = svd.singular_values.max().max(1.0);
+    let rank = svd
+        .singular_values
+        .iter()
+        .filter(|&&s| s > 1e-9 * scale)
+        .count();
+    // Complete the column space of J_cᵀ to an orthonormal basis of R^nv: the rest of a QR.
+    let range = u.columns(0, rank).into_owned();
+    let mut full = DMatrix::zeros(nv, nv);
+    full.view_mut((0, 0), (nv, rank)).copy_from(&range);
+    full.view_mut((0, rank), (nv, nv - rank))
+        .copy_from(&DMatrix::identity(nv, nv).columns(0, nv - rank));
+    let q_factor = full.qr().q();
+    // Gram-Schmidt keeps the first `rank` columns' span; the others are orthogonal to it.
+    q_factor.columns(rank, nv - rank).into_owned()
+}
+
+/// Fast radius and slow growth of a (reduced) one-step map.
+fn summarize(matrix: &DMatrix<f64>, dt: f64) -> LoopSpectrum {
+    match nalgebra::linalg::Schur::try_new(matrix.clone(), SCHUR_TOLERANCE, 10_000) {
+        Some(schur) => {
+            let mut summary = LoopSpectrum {
+                fast_radius: 0.0,
+                slow_growth: f64::NEG_INFINITY,
+            };
+            for z in schur.complex_eigenvalues().iter() {
+                let log = z.ln();
+                if log.norm() > FAST_MODE {
+                    summary.fast_radius = summary.fast_radius.max(z.norm());
+                } else {
+                    summary.slow_growth = summary.slow_growth.max(log.re / dt);
+                }
+            }
+            summary
+        }
+        // No eigenvalues: every mode is counted as fast (the conservative answer).
+        None => LoopSpectrum {
+            fast_radius: radius_by_squaring(matrix, 16),
+            slow_growth: f64::NAN,
+        },
+    }
+}
+
+/// Spectral radius of the sampled loop's one-step Jacobian at `(q, v)` (all modes).
 pub fn spectral_radius(
     model: &Model,
     plant: &Plant,
@@ -62,15 +168,7 @@ pub fn spectral_radius(
     v: &[f64],
     policy: &mut impl Policy,
 ) -> Result<f64, ControlError> {
-    let mut jacobian = one_step_jacobian(model, plant, dt, q, v, policy)?;
-    // Velocities in `dt · v` units: the same eigenvalues, a balanced matrix.
-    let nv = model.nv;
-    for i in 0..nv {
-        for j in 0..nv {
-            jacobian[(i, nv + j)] /= dt;
-            jacobian[(nv + i, j)] *= dt;
-        }
-    }
+    let jacobian = one_step_jacobian(model, plant, dt, q, v, policy)?;
     Ok(radius(&jacobian))
 }
 
@@ -79,7 +177,7 @@ pub fn spectral_radius(
 /// (an upper estimate: Jordan blocks of size `k` at the radius add a factor `n^((k−1)/n)`,
 /// 1.0002 for `k = 2`).
 pub fn radius(matrix: &DMatrix<f64>) -> f64 {
-    match nalgebra::linalg::Schur::try_new(matrix.clone(), f64::EPSILON, 10_000) {
+    match nalgebra::linalg::Schur::try_new(matrix.clone(), SCHUR_TOLERANCE, 10_000) {
         Some(schur) => schur
             .complex_eigenvalues()
             .iter()

@@ -27,7 +27,7 @@
 //! the caps and the loop's spectral radii. Measurements behind this design are in
 //! `docs/flight-stability.md`.
 
-use crate::sampled_loop::{self, Plant};
+use crate::sampled_loop::{self, LoopSpectrum, Plant};
 use crate::task_force::{
     actuated_dofs, effort_limits, Allocation, AllocationSettings, ContactConstraints, ControlError,
     Feedback, TaskForceController,
@@ -160,23 +160,23 @@ pub struct WholeBodyController {
 pub enum SamplingDesign {
     /// The caps as given (`stiffness_cap`, `damping_cap`).
     Fixed,
-    /// The given caps are upper bounds; they are lowered until the sampled loop, linearized
-    /// at the initial state at rest ([`crate::sampled_loop`]), is stable with every gain
-    /// multiplied by `gain_margin`: in stance (feet welded) for every controller, and in
+    /// The given caps are upper bounds; they are lowered until the fast modes of the sampled
+    /// loop, linearized at the initial state at rest ([`crate::sampled_loop`]), are stable
+    /// with every gain multiplied by `gain_margin`: in stance (feet welded) for every controller, and in
     /// flight (free-floating) for all but [`WholeBodyKind::AbsoluteCom`] — an absolute CoM
     /// cannot be held in flight by any gain, so its flight loop is reported, not designed. The damping cap is lowered first (down to
     /// 1/16 of its bound, by bisection), then the stiffness cap.
     Analyzed { gain_margin: f64 },
 }
 
-/// The sampling caps a controller was built with and its sampled loop's spectral radii with
-/// them (flight: free-floating; stance: feet welded), at the initial state at rest.
+/// The sampling caps a controller was built with and its sampled loop's spectra with them
+/// (flight: free-floating; stance: feet welded), at the initial state at rest.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct LoopDesign {
     pub stiffness_cap: f64,
     pub damping_cap: f64,
-    pub flight_radius: f64,
-    pub stance_radius: f64,
+    pub flight: LoopSpectrum,
+    pub stance: LoopSpectrum,
 }
 
 /// Moves every task's impedance onto the joints: the posture task (last) gets
@@ -465,14 +465,14 @@ impl WholeBodyController {
         }
     }
 
-    /// Spectral radii `(flight, stance)` of the sampled loop at `q` at rest with the current
-    /// gains (see [`crate::sampled_loop`]).
-    fn loop_radii(
+    /// Spectra `(flight, stance)` of the sampled loop at `q` at rest with the current gains
+    /// (see [`crate::sampled_loop`]).
+    fn loop_spectra(
         &mut self,
         model: &Model,
         contacts: &[usize],
         q: &[f64],
-    ) -> Result<(f64, f64), ControlError> {
+    ) -> Result<(LoopSpectrum, LoopSpectrum), ControlError> {
         let dt = self.dt;
         let rest = vec![0.0; model.nv];
         let mut data = Data::new(model);
@@ -484,11 +484,11 @@ impl WholeBodyController {
             }
             Ok(())
         };
-        let flight = sampled_loop::spectral_radius(model, &Plant::Flight, dt, q, &rest, &mut policy)?;
+        let flight = sampled_loop::spectrum(model, &Plant::Flight, dt, q, &rest, &mut policy)?;
         let stance = Plant::Stance {
             contacts: contacts.to_vec(),
         };
-        let stance = sampled_loop::spectral_radius(model, &stance, dt, q, &rest, &mut policy)?;
+        let stance = sampled_loop::spectrum(model, &stance, dt, q, &rest, &mut policy)?;
         Ok((flight, stance))
     }
 
@@ -508,9 +508,10 @@ impl WholeBodyController {
                 let flight_matters = self.kind != WholeBodyKind::AbsoluteCom;
                 let stable = |me: &mut Self, k: f64, d: f64| -> Result<bool, ControlError> {
                     me.set_caps(k, d, gain_margin);
-                    let (flight, stance) = me.loop_radii(model, &contacts, q)?;
+                    let (flight, stance) = me.loop_spectra(model, &contacts, q)?;
                     let limit = 1.0 + sampled_loop::STABILITY_TOLERANCE;
-                    Ok(stance <= limit && (!flight_matters || flight <= limit))
+                    Ok(stance.fast_radius <= limit
+                        && (!flight_matters || flight.fast_radius <= limit))
                 };
                 let d_min = d_max / 16.0;
                 if stable(self, k_max, d_max)? {
@@ -522,8 +523,11 @@ impl WholeBodyController {
                     let k_min = k_max / 64.0;
                     if !stable(self, k_min, d_min)? {
                         self.set_caps(k_min, d_min, 1.0);
-                        let (flight, stance) = self.loop_radii(model, &contacts, q)?;
-                        return Err(ControlError::UnstableSampledLoop { flight, stance });
+                        let (flight, stance) = self.loop_spectra(model, &contacts, q)?;
+                        return Err(ControlError::UnstableSampledLoop {
+                            flight: flight.fast_radius,
+                            stance: stance.fast_radius,
+                        });
                     }
                     let k = largest_stable(k_min, k_max, |k| stable(self, k, d_min))?;
                     (k, d_min)
@@ -531,12 +535,12 @@ impl WholeBodyController {
             }
         };
         self.set_caps(stiffness_cap, damping_cap, 1.0);
-        let (flight_radius, stance_radius) = self.loop_radii(model, &contacts, q)?;
+        let (flight, stance) = self.loop_spectra(model, &contacts, q)?;
         Ok(LoopDesign {
             stiffness_cap,
             damping_cap,
-            flight_radius,
-            stance_radius,
+            flight,
+            stance,
         })
     }
 

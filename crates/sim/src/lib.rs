@@ -10,10 +10,12 @@
 //! stage (continuous-time control) and contact events are located in time, so the trajectory
 //! converges at fourth order in the step size.
 
+pub mod loop_controller;
 pub mod rapier;
 pub mod saff;
 pub mod saff_run;
 pub mod scenario;
+pub mod support;
 pub mod whole_body_run;
 pub mod whole_body_scenario;
 

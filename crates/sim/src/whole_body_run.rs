@@ -2,14 +2,19 @@
 //! whole-body controller in the loop of rapier, one row per step from t = 0.
 
 use crate::rapier::{
-    collision_shapes_from_urdf, ContactShape, GroundSpec, RapierError, RapierOptions, RapierSim,
+    collision_shapes_from_urdf, BodyContact, ContactShape, GroundSpec, RapierError, RapierOptions,
+    RapierSim,
 };
+use crate::support::SupportPolygon;
+use crate::loop_controller::{ControllerKind, LoopController};
 use crate::saff_run::RunError;
 use crate::whole_body_scenario::WholeBodyScenario;
 use nalgebra::{DVector, Matrix3, UnitQuaternion, Vector3};
 use saffron_control::effort_limits;
 use saffron_control::task_force::actuated_dofs;
-use saffron_control::whole_body::{WholeBodyConfig, WholeBodyController, WholeBodyKind};
+use saffron_control::whole_body::{
+    LoopDesign, WholeBodyConfig, WholeBodyController, WholeBodyKind,
+};
 use saffron_multibody::{self as mb, load_urdf, Data, Model, Root};
 use saffron_qp::QpStatus;
 use std::collections::BTreeMap;
@@ -18,7 +23,7 @@ use std::io::Write;
 use std::time::Instant;
 
 /// The CSV header of a whole-body run.
-pub const CSV_HEADER: &str = "t,com_x,com_y,com_z,base_roll,base_pitch,rel_error,max_tau_ratio,feet_in_contact,qp_status,qp_path,cycle_us";
+pub const CSV_HEADER: &str = "t,com_x,com_y,com_z,base_roll,base_pitch,rel_error,max_tau_ratio,feet_in_contact,qp_status,qp_path,cycle_us,com_vx,com_vy,com_vz,ground_force,com_over_support,other_contacts";
 
 /// Which path the allocation took in one cycle.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -54,6 +59,8 @@ impl QpPath {
 pub struct WholeBodyRow {
     pub t: f64,
     pub com: Vector3<f64>,
+    /// `J_com v`, m/s.
+    pub com_velocity: Vector3<f64>,
     pub base_roll: f64,
     pub base_pitch: f64,
     /// `‖(p_com − p_stance) − (its initial value + the CoM reference offset)‖`, m.
@@ -61,6 +68,12 @@ pub struct WholeBodyRow {
     /// `max_i |τ_i| / limit_i`.
     pub max_tau_ratio: f64,
     pub feet_in_contact: usize,
+    /// Bodies other than the feet touching the ground.
+    pub other_contacts: usize,
+    /// Vertical ground force on the whole robot, N.
+    pub ground_force: f64,
+    /// The CoM's ground projection lies inside the convex hull of the soles that carry load.
+    pub com_over_support: bool,
     pub qp_path: QpPath,
     /// Controller compute time of this step, µs.
     pub cycle_us: f64,
@@ -78,6 +91,8 @@ pub struct WholeBodyRun {
     pub landing: Option<f64>,
     /// Set when the run stopped early; `rows` hold everything up to then.
     pub error: Option<String>,
+    /// The controller's sampling caps and its sampled loop's spectral radii.
+    pub loop_design: Option<LoopDesign>,
 }
 
 impl WholeBodyRun {
@@ -98,7 +113,7 @@ impl WholeBodyRun {
             };
             writeln!(
                 out,
-                "{},{},{},{},{},{},{},{},{},{status},{},{:.2}",
+                "{},{},{},{},{},{},{},{},{},{status},{},{:.2},{},{},{},{},{},{}",
                 r.t,
                 r.com.x,
                 r.com.y,
@@ -109,7 +124,13 @@ impl WholeBodyRun {
                 r.max_tau_ratio,
                 r.feet_in_contact,
                 r.qp_path.name(),
-                r.cycle_us
+                r.cycle_us,
+                r.com_velocity.x,
+                r.com_velocity.y,
+                r.com_velocity.z,
+                r.ground_force,
+                u8::from(r.com_over_support),
+                r.other_contacts
             )?;
         }
         Ok(())
@@ -206,32 +227,56 @@ impl Setup {
         }
     }
 
-    /// The scenario's controller of kind `kind`, built at the unperturbed state at rest (its
-    /// references and gain caps come from there). Absolute references then follow the stance
-    /// foot's horizontal displacement in the perturbed initial state (not its lift: the
-    /// ground is where it was). Leaves `data` at the nominal state.
+    /// The scenario's task-force controller of kind `kind`, built at the unperturbed state at
+    /// rest (its references and gain caps come from there). Absolute references then follow
+    /// the stance foot's horizontal displacement in the perturbed initial state (not its lift:
+    /// the ground is where it was). Leaves `data` at the nominal state.
     pub fn controller(
         &self,
         scenario: &WholeBodyScenario,
         kind: WholeBodyKind,
         data: &mut Data,
     ) -> Result<WholeBodyController, RunError> {
-        let model = &self.model;
-        let stance = self.feet[0];
-        let rest = DVector::zeros(model.nv);
         let config = self.controller_config(scenario);
+        let rest = DVector::zeros(self.model.nv);
         let q = self.q_nominal.as_slice();
         let mut controller =
-            WholeBodyController::new(model, data, &config, kind, q, rest.as_slice())
+            WholeBodyController::new(&self.model, data, &config, kind, q, rest.as_slice())
                 .map_err(|e| RunError::Controller(e.to_string()))?;
+        controller.shift_absolute_references(self.stance_displacement(data));
+        Ok(controller)
+    }
+
+    /// The scenario's loop controller of kind `kind`, built as [`Self::controller`] builds
+    /// its task-force controllers.
+    pub fn loop_controller(
+        &self,
+        scenario: &WholeBodyScenario,
+        kind: ControllerKind,
+        data: &mut Data,
+    ) -> Result<LoopController, RunError> {
+        let config = self.controller_config(scenario);
+        let q = self.q_nominal.as_slice();
+        let mut controller = LoopController::new(&self.model, data, &config, kind, q)
+            .map_err(|e| RunError::Controller(e.to_string()))?;
+        let delta = self.stance_displacement(data);
+        controller.shift_absolute_references(&self.model, data, self.q.as_slice(), delta);
+        Ok(controller)
+    }
+
+    /// Horizontal displacement of the stance foot from the nominal to the perturbed initial
+    /// state; `data` is left at the nominal state's frame placements.
+    fn stance_displacement(&self, data: &mut Data) -> Vector3<f64> {
+        let (model, stance) = (&self.model, self.feet[0]);
+        mb::forward_kinematics_positions(model, data, self.q_nominal.as_slice());
+        mb::update_frame_placements(model, data);
         let nominal_stance = data.o_m_f[stance].translation;
         let mut perturbed = Data::new(model);
         mb::forward_kinematics_positions(model, &mut perturbed, self.q.as_slice());
         mb::update_frame_placements(model, &mut perturbed);
         let mut displacement = perturbed.o_m_f[stance].translation - nominal_stance;
         displacement.z = 0.0;
-        controller.shift_absolute_references(displacement);
-        Ok(controller)
+        displacement
     }
 }
 
@@ -377,8 +422,11 @@ pub fn run_whole_body_with(
     let (model, feet) = (&setup.model, &setup.feet);
     let mut sim = setup.simulator(scenario)?;
     let mut data = Data::new(model);
-    let mut controller = setup.controller(scenario, scenario.controller, &mut data)?;
-    let initial_relative = data.com - data.o_m_f[feet[0]].translation;
+    let mut controller = setup.loop_controller(scenario, scenario.controller, &mut data)?;
+    mb::forward_kinematics_positions(model, &mut data, setup.q_nominal.as_slice());
+    mb::update_frame_placements(model, &mut data);
+    let initial_relative =
+        mb::center_of_mass(model, &mut data, setup.q_nominal.as_slice()) - data.o_m_f[feet[0]].translation;
     let foot_bodies: Vec<usize> = feet.iter().filter_map(|&f| model.frames[f].body).collect();
     let actuated = actuated_dofs(model);
     let limits = effort_limits(model);
@@ -386,17 +434,29 @@ pub fn run_whole_body_with(
     let mut torques = DVector::zeros(actuated.len());
     let mut run = WholeBodyRun {
         break_time: scenario.ground.map(|g| g.0),
+        loop_design: controller.loop_design(),
         ..WholeBodyRun::default()
     };
     let steps = (scenario.duration / scenario.dt).round() as usize;
     let mut airborne = false;
+    let mut foot_forces = vec![0.0; feet.len()];
+    let mut support = SupportPolygon::new(&scenario.sole, feet.len());
     for _ in 0..=steps {
         let t = sim.time();
         let (q, v) = sim.state();
         visit(t, q, v);
         let offset = com_offset(scenario, t);
+        for (force, &body) in foot_forces.iter_mut().zip(&foot_bodies) {
+            *force = sim
+                .contacts()
+                .iter()
+                .filter(|c| c.body == body)
+                .map(|c| c.normal_force.z)
+                .sum();
+        }
         let start = Instant::now();
-        let result = controller.compute(model, &mut data, q.as_slice(), v.as_slice(), offset);
+        let state = (q.as_slice(), v.as_slice());
+        let result = controller.compute(model, &mut data, t, state, &foot_forces, offset);
         let cycle_us = start.elapsed().as_secs_f64() * 1e6;
         match result {
             Ok(tau) => torques.copy_from(tau),
@@ -407,12 +467,24 @@ pub fn run_whole_body_with(
         }
         let tau = &torques;
         let (roll, pitch, _) = base_rotation(q).euler_angles();
+        let com_velocity = mb::com_jacobian(model, &mut data, q.as_slice()) * v;
+        mb::update_frame_placements(model, &mut data);
         let relative = data.com - data.o_m_f[feet[0]].translation;
+        let touching = |c: &&BodyContact| c.in_contact;
         let feet_in_contact = sim
             .contacts()
             .iter()
-            .filter(|c| c.in_contact && foot_bodies.contains(&c.body))
+            .filter(touching)
+            .filter(|c| foot_bodies.contains(&c.body))
             .count();
+        let other_contacts = sim
+            .contacts()
+            .iter()
+            .filter(touching)
+            .filter(|c| !foot_bodies.contains(&c.body))
+            .count();
+        let ground_force = sim.contacts().iter().map(|c| c.normal_force.z).sum();
+        support.set(&data, feet, |i| foot_forces[i] > 0.0);
         let after_break = run.break_time.is_some_and(|tb| t > tb);
         airborne |= after_break && feet_in_contact == 0;
         if airborne && run.landing.is_none() && feet_in_contact > 0 {
@@ -421,6 +493,7 @@ pub fn run_whole_body_with(
         run.rows.push(WholeBodyRow {
             t,
             com: data.com,
+            com_velocity,
             base_roll: roll,
             base_pitch: pitch,
             rel_error: (relative - initial_relative - offset[0]).norm(),
@@ -430,7 +503,10 @@ pub fn run_whole_body_with(
                 .map(|(t, l)| t.abs() / l)
                 .fold(0.0, f64::max),
             feet_in_contact,
-            qp_path: QpPath::of(controller.controller.status()),
+            other_contacts,
+            ground_force,
+            com_over_support: support.contains(data.com.x, data.com.y),
+            qp_path: QpPath::of(controller.status()),
             cycle_us,
             sim_us: 0.0,
         });

@@ -18,10 +18,13 @@
 //! [robot.initial_posture]                # joint name (or name without "_joint") = angle
 //! left_knee = 0.6
 //! [controller]
-//! kind = "rcf"                           # or "absolute-com"
+//! kind = "rcf"                           # or "rcf-switching", "inverse-dynamics",
+//!                                        # "joint-impedance", "absolute-com"
 //! com_stiffness = 20000.0                # optional gains, see WholeBodyGains
 //! damping_cap = 1.0                      # D ≤ damping_cap · λ/dt per task row
 //! stiffness_cap = 0.6                    # K ≤ λ (stiffness_cap/dt)² per task row
+//! gain_margin = 1.5                      # caps lowered until the sampled loop is stable with
+//!                                        # every gain × 1.5 (0: the caps as given)
 //! [reference]
 //! com_sine = { axis = "y", amplitude = 0.03, frequency = 0.5 }
 //! [ground]
@@ -34,7 +37,8 @@
 //! ```
 
 use crate::scenario::ScenarioError;
-use saffron_control::whole_body::{WholeBodyConfig, WholeBodyGains, WholeBodyKind};
+use crate::loop_controller::ControllerKind;
+use saffron_control::whole_body::{SamplingDesign, WholeBodyConfig, WholeBodyGains};
 use saffron_control::ContactConstraints;
 use serde::Deserialize;
 use std::collections::BTreeMap;
@@ -112,6 +116,7 @@ struct ControllerTable {
     posture_damping: Option<f64>,
     damping_cap: Option<f64>,
     stiffness_cap: Option<f64>,
+    gain_margin: Option<f64>,
     posture_weight: Option<f64>,
 }
 
@@ -200,7 +205,7 @@ pub struct WholeBodyScenario {
     pub trunk: Option<String>,
     /// Joint name (as written in the file) → angle, rad.
     pub initial_posture: BTreeMap<String, f64>,
-    pub controller: WholeBodyKind,
+    pub controller: ControllerKind,
     pub gains: WholeBodyGains,
     pub com_sine: Option<ComSine>,
     /// `(breaks_at, drop)`, or firm ground.
@@ -299,13 +304,18 @@ impl WholeBodyScenario {
             Ok(())
         };
         finite_map("robot.initial_posture", &file.robot.initial_posture)?;
-        let controller = WholeBodyKind::parse(&file.controller.kind).ok_or_else(|| {
+        let controller = ControllerKind::parse(&file.controller.kind).ok_or_else(|| {
+            let kinds: Vec<String> = ControllerKind::ALL
+                .iter()
+                .map(|k| format!("\"{}\"", k.name()))
+                .collect();
             err(format!(
-                "[controller] kind = \"{}\" is not one of \"rcf\", \"absolute-com\"",
-                file.controller.kind
+                "[controller] kind = \"{}\" is not one of {}",
+                file.controller.kind,
+                kinds.join(", ")
             ))
         })?;
-        let gains = gains(&file.controller, &positive)?;
+        let gains = gains(&file.controller, &positive, &err)?;
         let com_sine = match file.reference.and_then(|r| r.com_sine) {
             Some(s) if s.amplitude.is_finite() && s.frequency.is_finite() => Some(s),
             Some(_) => {
@@ -373,6 +383,7 @@ impl WholeBodyScenario {
 fn gains(
     table: &ControllerTable,
     positive: &dyn Fn(&str, f64) -> Result<f64, ScenarioError>,
+    err: &dyn Fn(String) -> ScenarioError,
 ) -> Result<WholeBodyGains, ScenarioError> {
     let mut g = WholeBodyGains::default();
     let [horizontal, vertical] = &mut g.com_damping;
@@ -421,6 +432,18 @@ fn gains(
     for (key, value, slot) in fields {
         if let Some(v) = value {
             *slot = positive(&format!("[controller] {key}"), v)?;
+        }
+    }
+    match table.gain_margin {
+        None => {}
+        Some(m) if m == 0.0 => g.sampling = SamplingDesign::Fixed,
+        Some(m) if m.is_finite() && m >= 1.0 => {
+            g.sampling = SamplingDesign::Analyzed { gain_margin: m }
+        }
+        Some(m) => {
+            return Err(err(format!(
+                "[controller] gain_margin = {m} must be 0 (the caps as given) or a margin ≥ 1"
+            )))
         }
     }
     Ok(g)

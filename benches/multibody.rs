@@ -12,8 +12,8 @@ const HUMANOID: &str = "tests/fixtures/robots/humanoid/g1_29dof_with_hand_rev_1_
 
 fn setup() -> (Model, Vec<State>) {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(HUMANOID);
-    let model =
-        mb::load_urdf_with(path, LoadOptions::new(Root::FreeFlyer)).expect("humanoid loads");
+    let (model, _warnings) =
+        mb::load_urdf_with(path, &LoadOptions::new(Root::FreeFlyer)).expect("humanoid loads");
     let mut rng = StdRng::seed_from_u64(1);
     let states = (0..64).map(|_| State::new(&model, &mut rng)).collect();
     (model, states)

@@ -97,11 +97,10 @@ pub fn root_of(name: &str) -> Root {
 }
 
 /// Real URDFs carry placeholder inertias on sensor links (ANYmal's cameras, PR2's mounts)
-/// that break the triangle inequality: the fixtures load them with that check relaxed.
+/// that break the triangle inequality: they load as written, their warning ignored here.
 pub fn load_fixture_model(f: &RobotFixture) -> Model {
-    let options = LoadOptions {
-        root: root_of(&f.root),
-        allow_unphysical_inertia: true,
-    };
-    load_urdf_with(repo_path(&f.urdf), options).unwrap_or_else(|e| panic!("{e}"))
+    let options = LoadOptions::new(root_of(&f.root));
+    let (model, _warnings) =
+        load_urdf_with(repo_path(&f.urdf), &options).unwrap_or_else(|e| panic!("{e}"));
+    model
 }

@@ -3,7 +3,7 @@
 //! Each algorithm runs over all states once to warm up, then `rounds` times; a round's time
 //! divided by the number of states is one sample, and the median sample is reported.
 
-use crate::input::load_model;
+use crate::input::{load_model, LoadArgs};
 use clap::Args;
 use rand::rngs::StdRng;
 use rand::SeedableRng;
@@ -27,9 +27,8 @@ pub struct BenchArgs {
     /// Number of timed rounds over all states (default 21 for a URDF, 3 for a scenario).
     #[arg(long)]
     rounds: Option<usize>,
-    /// Accept inertias that break the triangle inequality.
-    #[arg(long)]
-    allow_unphysical_inertia: bool,
+    #[command(flatten)]
+    load: LoadArgs,
     /// Print JSON (otherwise a table).
     #[arg(long)]
     json: bool,
@@ -115,7 +114,7 @@ pub fn run(args: &BenchArgs) -> Result<String, String> {
     if rounds == 0 {
         return Err("--rounds: must be at least 1".into());
     }
-    let model = load_model(&args.model, &args.root, args.allow_unphysical_inertia)?;
+    let model = load_model(&args.model, &args.root, &args.load)?;
     let mut rng = StdRng::seed_from_u64(2026);
     let states: Vec<State> = (0..args.states)
         .map(|_| State::new(&model, &mut rng))

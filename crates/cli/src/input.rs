@@ -1,7 +1,9 @@
 //! Parsing and checking of command-line input: the root choice, CSV vectors, the model.
 
+use clap::Args;
 use nalgebra::{DVector, Vector3};
-use saffron_multibody::{load_urdf_with, LoadOptions, Model, Root};
+use saffron_multibody::{load_urdf_with, print_warnings, LoadOptions, Model, Root};
+use std::collections::BTreeMap;
 use std::path::Path;
 
 /// `fixed`, `free-flyer`, `prismatic-x|y|z`, `revolute-x|y|z`, or `prismatic:X,Y,Z` /
@@ -62,20 +64,65 @@ pub fn parse_csv(flag: &str, text: &str) -> Result<Vec<f64>, String> {
         .collect()
 }
 
-pub fn load_model(
-    path: &Path,
-    root: &str,
+/// How a URDF is loaded: the flags of every command that loads one.
+#[derive(Args)]
+pub struct LoadArgs {
+    /// Refuse inertias that are not physical (principal moments breaking the triangle
+    /// inequality, or negative within rounding) instead of loading them as written with a
+    /// warning.
+    #[arg(long)]
+    strict_inertia: bool,
+    /// Accepted for older scripts: such inertias load by default.
+    #[arg(long, hide = true, conflicts_with = "strict_inertia")]
     allow_unphysical_inertia: bool,
-) -> Result<Model, String> {
-    let root = parse_root(root)?;
-    load_urdf_with(
-        path,
-        LoadOptions {
-            root,
-            allow_unphysical_inertia,
-        },
-    )
-    .map_err(|e| e.to_string())
+    /// Weld the joints matching NAME, or a pattern where * is any run of characters and ? one
+    /// character (repeatable).
+    #[arg(long = "lock-joint", value_name = "PATTERN")]
+    lock_joints: Vec<String>,
+    /// The angle (or displacement) a locked joint is welded at, NAME=VALUE (repeatable; 0 for
+    /// locked joints not listed).
+    #[arg(
+        long = "lock-angle",
+        value_name = "NAME=VALUE",
+        allow_hyphen_values = true
+    )]
+    lock_angles: Vec<String>,
+}
+
+impl LoadArgs {
+    fn options(&self, root: Root) -> Result<LoadOptions, String> {
+        Ok(LoadOptions {
+            strict_inertia: self.strict_inertia,
+            locked_joints: self.lock_joints.clone(),
+            locked_angles: parse_lock_angles(&self.lock_angles)?,
+            ..LoadOptions::new(root)
+        })
+    }
+}
+
+/// `NAME=VALUE` pairs of `--lock-angle`.
+fn parse_lock_angles(items: &[String]) -> Result<BTreeMap<String, f64>, String> {
+    items
+        .iter()
+        .map(|item| {
+            let (name, value) = item
+                .split_once('=')
+                .ok_or_else(|| format!("--lock-angle: '{item}' is not NAME=VALUE"))?;
+            let value = parse_csv("--lock-angle", value)?;
+            match value.as_slice() {
+                [angle] => Ok((name.to_string(), *angle)),
+                _ => Err(format!("--lock-angle: '{item}' needs one number")),
+            }
+        })
+        .collect()
+}
+
+/// Loads the model; its load warnings go to stderr, one line per kind.
+pub fn load_model(path: &Path, root: &str, load: &LoadArgs) -> Result<Model, String> {
+    let options = load.options(parse_root(root)?)?;
+    let (model, warnings) = load_urdf_with(path, &options).map_err(|e| e.to_string())?;
+    print_warnings(&warnings);
+    Ok(model)
 }
 
 /// A CSV vector given on the command line, or `default` when omitted; checked against the model.

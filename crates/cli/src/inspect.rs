@@ -1,6 +1,6 @@
 //! `saffron inspect`: a URDF's model and its dynamics at one state, as one JSON object.
 
-use crate::input::{load_model, state_vector};
+use crate::input::{load_model, state_vector, LoadArgs};
 use clap::Args;
 use nalgebra::{DVector, Dim, Matrix, Matrix6xX, RawStorage};
 use saffron_multibody::{self as mb, state, Data, Model};
@@ -27,9 +27,8 @@ pub struct InspectArgs {
     /// Joint torques for forward dynamics (nv entries).
     #[arg(long, allow_hyphen_values = true)]
     tau: Option<String>,
-    /// Accept inertias that break the triangle inequality (placeholder values on sensor links).
-    #[arg(long)]
-    allow_unphysical_inertia: bool,
+    #[command(flatten)]
+    load: LoadArgs,
     /// Print every quantity as one JSON object (otherwise a short summary).
     #[arg(long)]
     json: bool,
@@ -91,7 +90,7 @@ fn frames(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) -> Value {
 }
 
 pub fn run(args: &InspectArgs) -> Result<String, String> {
-    let model = load_model(&args.model, &args.root, args.allow_unphysical_inertia)?;
+    let model = load_model(&args.model, &args.root, &args.load)?;
     let file = args.model.display();
     let with_file = |e: String| format!("{file}: {e}");
     let zeros = || DVector::zeros(model.nv);

@@ -53,11 +53,18 @@ fn assert_rejected(args: &[&str], expected: &[&str]) {
 }
 
 fn assert_urdf_rejected(name: &str, text: &str, expected: &[&str]) {
+    assert_urdf_rejected_with(name, text, &[], expected);
+}
+
+/// As [`assert_urdf_rejected`], with `flags` after the file name.
+fn assert_urdf_rejected_with(name: &str, text: &str, flags: &[&str], expected: &[&str]) {
     let path = urdf_file(name, text);
     let path = path.to_str().unwrap();
     let mut pieces = vec![path];
     pieces.extend_from_slice(expected);
-    assert_rejected(&["inspect", path, "--json"], &pieces);
+    let mut args = vec!["inspect", path, "--json"];
+    args.extend_from_slice(flags);
+    assert_rejected(&args, &pieces);
 }
 
 #[test]
@@ -81,9 +88,59 @@ fn malformed_and_truncated_xml() {
     ));
     assert_urdf_rejected("truncated", &full[..full.len() / 2], &["not a valid URDF"]);
     assert_urdf_rejected("empty", "", &["not a valid URDF"]);
-    // Found by fuzzing: urdf-rs's XML layer panics on this; Saffron reports it.
-    let unbound = r#"<robot name="r" xmlns:xmlns="http://x"><link name="a"/></robot>"#;
-    assert_urdf_rejected("xmlns_prefix", unbound, &["not a valid URDF", "namespace"]);
+    let mismatched = "<robot name='r'>\n<link name='a'>\n</joint></robot>";
+    assert_urdf_rejected(
+        "mismatched",
+        mismatched,
+        &[":3: not a valid URDF", "</joint>", "<link>"],
+    );
+}
+
+/// What urdfdom ignores loads: here a namespace declaration that makes urdf-rs's XML layer
+/// panic when handed to it.
+#[test]
+fn namespaced_attributes_are_ignored() {
+    let text = r#"<robot name="r" xmlns:xmlns="http://x"><link name="a"/></robot>"#;
+    let path = urdf_file("xmlns_prefix", text);
+    let out = saffron(&["inspect", path.to_str().unwrap(), "--json"]);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(out.stderr.is_empty());
+}
+
+/// Non-physical inertias load as written with one warning line naming the file and the links;
+/// `--strict-inertia` refuses them.
+#[test]
+fn unphysical_inertias_warn_unless_strict() {
+    let thin = r#"<inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="1"/>"#;
+    let body = format!(
+        r#"<link name="a"><inertial><mass value="1"/>{thin}</inertial></link>
+           <link name="b"><inertial><mass value="1"/>{thin}</inertial></link>{}"#,
+        joint("j", "revolute", "a", "b", r#"<axis xyz="0 0 1"/>"#)
+    );
+    let path = urdf_file("two_thin_links", &robot(&body));
+    let path = path.to_str().unwrap();
+    let out = saffron(&["inspect", path, "--json"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{stderr}");
+    assert_eq!(stderr.lines().count(), 1, "{stderr}");
+    for piece in [path, "warning", "triangle inequality", "a, b"] {
+        assert!(
+            stderr.contains(piece),
+            "stderr should name '{piece}': {stderr}"
+        );
+    }
+    assert!(!out.stdout.is_empty());
+    assert_urdf_rejected_with(
+        "two_thin_links",
+        &robot(&body),
+        &["--strict-inertia"],
+        &["link 'a'", "triangle inequality"],
+    );
 }
 
 #[test]
@@ -146,9 +203,10 @@ fn bad_inertials() {
         &["link 'body'", "positive semidefinite"],
     );
     let triangle = r#"ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="1""#;
-    assert_urdf_rejected(
+    assert_urdf_rejected_with(
         "triangle",
         &link_with("1", triangle, ""),
+        &["--strict-inertia"],
         &["link 'body'", "triangle inequality"],
     );
     let inf_origin = r#"<origin xyz="0 inf 0"/>"#;

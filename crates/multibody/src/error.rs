@@ -14,6 +14,12 @@ pub enum ModelError {
     },
     #[error("{path}: not a valid URDF: {message}")]
     Parse { path: PathBuf, message: String },
+    #[error("{path}:{line}: not a valid URDF: {message}")]
+    Malformed {
+        path: PathBuf,
+        line: usize,
+        message: String,
+    },
     #[error("{path}: the robot has no links")]
     NoLinks { path: PathBuf },
     #[error("{path}: several root links (links without a parent joint): {roots}")]
@@ -66,6 +72,46 @@ pub enum ModelError {
     },
     #[error("{path}: root axis {axis:?} must be finite and non-zero")]
     BadRootAxis { path: PathBuf, axis: [f64; 3] },
+    #[error("{path}: locked joint pattern '{pattern}' matches no movable joint")]
+    LockMatchesNothing { path: PathBuf, pattern: String },
+    #[error("{path}: lock angle given for joint '{joint}', which is not locked")]
+    LockAngleUnused { path: PathBuf, joint: String },
+    #[error("{path}: joint '{joint}': lock angle {angle} is not finite")]
+    BadLockAngle {
+        path: PathBuf,
+        joint: String,
+        angle: f64,
+    },
+}
+
+/// Something a URDF carries that Saffron loads as written although it is not physical.
+/// Each warning covers every link of its kind, so it prints as one line.
+#[derive(Clone, Debug, Error, PartialEq)]
+pub enum LoadWarning {
+    #[error(
+        "{path}: inertia breaks the triangle inequality of principal moments \
+         (loaded as written) on {} link(s): {}",
+        links.len(),
+        links.join(", ")
+    )]
+    TriangleInequality { path: PathBuf, links: Vec<String> },
+    #[error(
+        "{path}: inertia has a negative principal moment within rounding \
+         (loaded as written) on {} link(s): {}",
+        links.len(),
+        links.join(", ")
+    )]
+    NegativeMoment { path: PathBuf, links: Vec<String> },
+}
+
+impl LoadWarning {
+    /// The links the warning is about.
+    pub fn links(&self) -> &[String] {
+        match self {
+            LoadWarning::TriangleInequality { links, .. }
+            | LoadWarning::NegativeMoment { links, .. } => links,
+        }
+    }
 }
 
 /// Why a state vector does not fit a model.

@@ -37,7 +37,7 @@ pub use centroidal::centroidal_momentum_matrix;
 pub use com::{center_of_mass, com_bias_acceleration, com_jacobian};
 pub use crba::crba;
 pub use data::Data;
-pub use error::{ModelError, StateError};
+pub use error::{LoadWarning, ModelError, StateError};
 pub use integrate::integrate;
 pub use jacobian::{
     compute_frame_jacobian, compute_joint_jacobians, frame_bias_acceleration, frame_jacobian,
@@ -51,4 +51,6 @@ pub use kinematics::{
 pub use model::{Frame, Joint, JointLimits, Mimic, Model, Root};
 pub use rnea::{gravity_torques, nonlinear_effects, rnea};
 pub use sampling::{random_configuration, random_tangent, RandomState};
-pub use urdf::{load_urdf, load_urdf_str, load_urdf_with, LoadOptions};
+pub use urdf::{
+    load_urdf, load_urdf_str, load_urdf_str_with, load_urdf_with, print_warnings, LoadOptions,
+};

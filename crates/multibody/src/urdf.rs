@@ -1,133 +1,163 @@
-//! URDF → [`Model`] through urdf-rs, with every input checked before it is used.
+//! URDF → [`Model`] through urdf-rs, with every input checked before it is used. The document
+//! is first reduced to the elements the dynamics reads (what urdfdom ignores never fails a
+//! load), and joints can be locked at an angle as Pinocchio's `buildReducedModel` does.
 //!
 //! Joint order follows Pinocchio's URDF parser (which follows urdfdom): depth-first from the
 //! root, siblings in byte order of their joint names. Fixed joints are merged into the parent
 //! body; their child links stay as frames.
 
-use crate::error::ModelError;
+mod lock;
+mod sanitize;
+
+pub use lock::glob_matches;
+
+use crate::error::{LoadWarning, ModelError};
 use crate::joint::JointKind;
 use crate::model::{Frame, Joint, JointLimits, Mimic, Model, Root};
 use crate::spatial::{Inertia, Se3};
 use nalgebra::{Matrix3, SymmetricEigen, Unit, Vector3};
-use std::collections::HashMap;
+use sanitize::SanitizeError;
+use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
 
 /// Name Pinocchio gives the joint that attaches the root link to the world.
 pub const ROOT_JOINT_NAME: &str = "root_joint";
 
 /// How a URDF is turned into a model.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct LoadOptions {
     pub root: Root,
-    /// Accept inertias that break the triangle inequality of principal moments (some real
-    /// URDFs carry such placeholder values on sensor links). Positive semidefiniteness is
-    /// always required.
-    pub allow_unphysical_inertia: bool,
+    /// Refuse inertias that are not those of a physical rigid body instead of loading them
+    /// as written with a [`LoadWarning`]: principal moments breaking the triangle inequality,
+    /// or a slightly negative principal moment (see [`load_urdf_with`] for the tolerances).
+    pub strict_inertia: bool,
+    /// Joints to weld (Pinocchio's `buildReducedModel`): names or patterns in which `*`
+    /// stands for any run of characters and `?` for one (see [`glob_matches`]). Each pattern
+    /// must match at least one revolute, continuous or prismatic joint.
+    pub locked_joints: Vec<String>,
+    /// The angle (or displacement) each locked joint is welded at; 0 for those not listed.
+    pub locked_angles: BTreeMap<String, f64>,
 }
 
 impl LoadOptions {
+    /// Lenient inertia checks, no locked joint.
     pub fn new(root: Root) -> Self {
         Self {
             root,
-            allow_unphysical_inertia: false,
+            strict_inertia: false,
+            locked_joints: Vec::new(),
+            locked_angles: BTreeMap::new(),
         }
     }
 }
 
-/// Loads a URDF file with strict checks.
+/// Loads a URDF file; any [`LoadWarning`] is printed to stderr, one line per kind.
 pub fn load_urdf(path: impl AsRef<Path>, root: Root) -> Result<Model, ModelError> {
-    load_urdf_with(path, LoadOptions::new(root))
+    let (model, warnings) = load_urdf_with(path, &LoadOptions::new(root))?;
+    print_warnings(&warnings);
+    Ok(model)
 }
 
-/// Loads a URDF file.
-pub fn load_urdf_with(path: impl AsRef<Path>, options: LoadOptions) -> Result<Model, ModelError> {
+/// Loads a URDF file and returns the model with what it carries that is not physical.
+///
+/// Inertias (principal moments `λ₀ ≤ λ₁ ≤ λ₂`) are used as written, as Pinocchio does.
+/// With `τ = 10⁻⁶ · max(λ₂, 1 kg·m²)`:
+/// - `λ₀ < −τ` (not positive semidefinite beyond rounding) is always an error;
+/// - `−τ ≤ λ₀ < 0` is a [`LoadWarning::NegativeMoment`] (the moment counts as zero);
+/// - `λ₀ + λ₁ < λ₂ − (10⁻⁶ · λ₂ + 10⁻¹²)` is a [`LoadWarning::TriangleInequality`];
+///
+/// and with [`LoadOptions::strict_inertia`] both warnings are errors naming the first link.
+/// Elements the dynamics does not read (visuals, collisions, materials, `<gazebo>`,
+/// `<transmission>`, namespaced elements) are ignored, as by urdfdom; a document that is not
+/// well formed is an error naming the line.
+pub fn load_urdf_with(
+    path: impl AsRef<Path>,
+    options: &LoadOptions,
+) -> Result<(Model, Vec<LoadWarning>), ModelError> {
     let path = path.as_ref();
     let text = std::fs::read_to_string(path).map_err(|source| ModelError::Io {
         path: path.to_path_buf(),
         source,
     })?;
-    load_urdf_str(&text, path, options)
+    load_urdf_str_with(&text, path, options)
 }
 
-/// Loads URDF text; `path` only names the source in error messages.
+/// Loads URDF text; `path` only names the source in messages. Any [`LoadWarning`] is
+/// printed to stderr, one line per kind.
 pub fn load_urdf_str(text: &str, path: &Path, options: LoadOptions) -> Result<Model, ModelError> {
+    let (model, warnings) = load_urdf_str_with(text, path, &options)?;
+    print_warnings(&warnings);
+    Ok(model)
+}
+
+/// [`load_urdf_with`] on URDF text; `path` only names the source in messages.
+pub fn load_urdf_str_with(
+    text: &str,
+    path: &Path,
+    options: &LoadOptions,
+) -> Result<(Model, Vec<LoadWarning>), ModelError> {
     let robot = read_guarded(text, path)?;
-    Builder::new(&robot, path, options.allow_unphysical_inertia)?.build(options.root)
+    let warnings = inertia_warnings(&robot, path, options.strict_inertia)?;
+    let builder = Builder::new(&robot, path)?;
+    let locks = lock::resolve_locks(&robot, path, &options.locked_joints, &options.locked_angles)?;
+    Ok((builder.build(options.root, &locks)?, warnings))
+}
+
+/// Prints each warning on one line of stderr.
+pub fn print_warnings(warnings: &[LoadWarning]) {
+    for warning in warnings {
+        eprintln!("warning: {warning}");
+    }
 }
 
 thread_local! {
     static PARSING: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
 }
 
-/// True while this thread is inside urdf-rs. The XML layer under urdf-rs panics on some
-/// malformed inputs (found by fuzzing: an element whose namespace prefix is unbound); a
-/// program's panic hook can stay silent for those, as they come back as [`ModelError::Parse`].
+/// True while this thread is inside urdf-rs. The loader hands urdf-rs only documents it has
+/// checked, but the XML layer under urdf-rs panics on some malformed inputs; a program's panic
+/// hook can stay silent for those, as they come back as [`ModelError::Parse`].
 pub fn is_parsing_urdf() -> bool {
     PARSING.with(|p| p.get())
 }
 
-/// `urdf_rs::read_from_string`, with a panic inside it turned into a parse error.
+/// The document reduced to what the dynamics reads, then `urdf_rs::read_from_string`, with a
+/// panic inside it turned into a parse error.
 fn read_guarded(text: &str, path: &Path) -> Result<urdf_rs::Robot, ModelError> {
+    let reduced = sanitize::sanitize(text).map_err(|e| sanitize_error(path, e))?;
     PARSING.with(|p| p.set(true));
-    let result = std::panic::catch_unwind(|| urdf_rs::read_from_string(text));
+    let result = std::panic::catch_unwind(|| urdf_rs::read_from_string(&reduced));
     PARSING.with(|p| p.set(false));
-    match result {
-        Ok(parsed) => parsed.map_err(|e| parse_error(text, path, e)),
-        Err(payload) => {
-            let reason = payload
-                .downcast_ref::<&str>()
-                .map(|s| s.to_string())
-                .or_else(|| payload.downcast_ref::<String>().cloned())
-                .unwrap_or_else(|| "the XML parser failed".into());
-            Err(ModelError::Parse {
-                path: path.to_path_buf(),
-                message: reason,
-            })
-        }
-    }
-}
-
-fn parse_error(text: &str, path: &Path, err: urdf_rs::UrdfError) -> ModelError {
-    const KNOWN: [&str; 7] = [
-        "revolute",
-        "continuous",
-        "prismatic",
-        "fixed",
-        "floating",
-        "planar",
-        "spherical",
-    ];
-    for (joint, kind) in joint_types_in(text) {
-        if !KNOWN.contains(&kind.as_str()) {
-            return ModelError::UnsupportedJoint {
-                path: path.to_path_buf(),
-                joint,
-                kind,
-                why: "is not a URDF joint type",
-            };
-        }
-    }
-    let message = err.to_string().lines().next().unwrap_or("").to_string();
-    ModelError::Parse {
+    let message = match result {
+        Ok(Ok(robot)) => return Ok(robot),
+        Ok(Err(e)) => e.to_string().lines().next().unwrap_or("").to_string(),
+        Err(payload) => payload
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| payload.downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "the XML parser failed".into()),
+    };
+    Err(ModelError::Parse {
         path: path.to_path_buf(),
         message,
-    }
+    })
 }
 
-/// `(name, type)` of each `<joint …>` element, found by a plain text scan; only used to name
-/// the joint in a parse error that urdf-rs reports without it.
-fn joint_types_in(text: &str) -> Vec<(String, String)> {
-    let attribute = |tag: &str, key: &str| -> Option<String> {
-        let start = tag.find(&format!("{key}=\""))? + key.len() + 2;
-        let len = tag[start..].find('"')?;
-        Some(tag[start..start + len].to_string())
-    };
-    text.match_indices("<joint")
-        .filter_map(|(i, _)| {
-            let tag = &text[i..i + text[i..].find('>')?];
-            Some((attribute(tag, "name")?, attribute(tag, "type")?))
-        })
-        .collect()
+fn sanitize_error(path: &Path, error: SanitizeError) -> ModelError {
+    let path = path.to_path_buf();
+    match error {
+        SanitizeError::Malformed { line, message } => ModelError::Malformed {
+            path,
+            line,
+            message,
+        },
+        SanitizeError::UnknownJointType { joint, kind } => ModelError::UnsupportedJoint {
+            path,
+            joint,
+            kind,
+            why: "is not a URDF joint type",
+        },
+    }
 }
 
 struct Builder<'a> {
@@ -140,11 +170,7 @@ struct Builder<'a> {
 }
 
 impl<'a> Builder<'a> {
-    fn new(
-        robot: &'a urdf_rs::Robot,
-        path: &Path,
-        allow_unphysical_inertia: bool,
-    ) -> Result<Self, ModelError> {
+    fn new(robot: &'a urdf_rs::Robot, path: &Path) -> Result<Self, ModelError> {
         let path = path.to_path_buf();
         if robot.links.is_empty() {
             return Err(ModelError::NoLinks { path });
@@ -157,7 +183,6 @@ impl<'a> Builder<'a> {
                     name: link.name.clone(),
                 });
             }
-            check_inertial(&path, link, allow_unphysical_inertia)?;
         }
         let mut joint_names = HashMap::new();
         let mut parent_joint: Vec<Option<usize>> = vec![None; robot.links.len()];
@@ -228,7 +253,8 @@ impl<'a> Builder<'a> {
         })
     }
 
-    fn build(&self, root: Root) -> Result<Model, ModelError> {
+    /// The model, with joint `j` of the URDF welded at `locks[j]` where that is `Some`.
+    fn build(&self, root: Root, locks: &[Option<f64>]) -> Result<Model, ModelError> {
         let root_kind = match root {
             Root::Fixed => None,
             Root::FreeFlyer => Some(JointKind::FreeFlyer),
@@ -270,7 +296,12 @@ impl<'a> Builder<'a> {
             let child = self.link_index[joint.child.link.as_str()];
             visited += 1;
             let placement = placement_in_body.compose(&pose(&joint.origin));
-            let kind = match joint_kind(joint) {
+            // A locked joint is a fixed one whose origin includes the joint transform.
+            let (kind, placement) = match (joint_kind(joint), locks[j]) {
+                (Some(kind), Some(angle)) => (None, placement.compose(&kind.transform(&[angle]))),
+                (kind, _) => (kind, placement),
+            };
+            let kind = match kind {
                 Some(kind) => kind,
                 None => {
                     // Fixed joint: merge the child link into the parent body.
@@ -430,13 +461,53 @@ fn check_pose(path: &Path, item: String, p: &urdf_rs::Pose) -> Result<(), ModelE
     Ok(())
 }
 
-/// Mass finite and non-negative; inertia finite, positive semidefinite and satisfying the
-/// triangle inequality of principal moments (a physical rigid body) unless allowed otherwise.
+/// How a link's inertia departs from a physical rigid body's, within what is loaded.
+#[derive(Clone, Copy, PartialEq)]
+enum InertiaIssue {
+    NegativeMoment,
+    TriangleInequality,
+}
+
+/// The warnings for the links' inertias (see [`load_urdf_with`] for the rule), or with
+/// `strict` the error naming the first link that has one; errors for what is never loaded.
+fn inertia_warnings(
+    robot: &urdf_rs::Robot,
+    path: &Path,
+    strict: bool,
+) -> Result<Vec<LoadWarning>, ModelError> {
+    let mut negative = Vec::new();
+    let mut triangle = Vec::new();
+    for link in &robot.links {
+        match check_inertial(path, link, strict)? {
+            Some(InertiaIssue::NegativeMoment) => negative.push(link.name.clone()),
+            Some(InertiaIssue::TriangleInequality) => triangle.push(link.name.clone()),
+            None => {}
+        }
+    }
+    let path = path.to_path_buf();
+    let mut warnings = Vec::new();
+    if !negative.is_empty() {
+        warnings.push(LoadWarning::NegativeMoment {
+            path: path.clone(),
+            links: negative,
+        });
+    }
+    if !triangle.is_empty() {
+        warnings.push(LoadWarning::TriangleInequality {
+            path,
+            links: triangle,
+        });
+    }
+    Ok(warnings)
+}
+
+/// Mass finite and non-negative, inertia finite and positive semidefinite within rounding;
+/// returns what is loaded with a warning, or with `strict` refuses it.
 fn check_inertial(
     path: &Path,
     link: &urdf_rs::Link,
-    allow_unphysical: bool,
-) -> Result<(), ModelError> {
+    strict: bool,
+) -> Result<Option<InertiaIssue>, ModelError> {
     let inertial = &link.inertial;
     let mass = inertial.mass.value;
     if !mass.is_finite() || mass < 0.0 {
@@ -460,23 +531,31 @@ fn check_inertial(
     if !tensor.iter().all(|x| x.is_finite()) {
         return Err(bad("has a non-finite entry".into()));
     }
-    let mut moments = SymmetricEigen::new(tensor).eigenvalues;
-    moments.as_mut_slice().sort_by(f64::total_cmp);
-    let tolerance = 1e-6 * moments.iter().map(|m| m.abs()).fold(0.0, f64::max) + 1e-12;
-    if moments[0] < -tolerance {
+    let mut m = SymmetricEigen::new(tensor).eigenvalues;
+    m.as_mut_slice().sort_by(f64::total_cmp);
+    let rounding = 1e-6 * m[2].max(1.0);
+    if m[0] < -rounding {
         return Err(bad(format!(
-            "is not positive semidefinite (principal moment {:.6e})",
-            moments[0]
+            "is not positive semidefinite (principal moment {:.6e}, tolerance {rounding:.1e})",
+            m[0]
         )));
     }
-    if !allow_unphysical && moments[0] + moments[1] < moments[2] - tolerance {
-        return Err(bad(format!(
-            "breaks the triangle inequality (principal moments {:.6e} + {:.6e} < {:.6e}; \
-             accept with --allow-unphysical-inertia)",
-            moments[0], moments[1], moments[2]
-        )));
+    let (issue, reason) = if m[0] < 0.0 {
+        let reason = format!("has a negative principal moment {:.6e}", m[0]);
+        (InertiaIssue::NegativeMoment, reason)
+    } else if m[0] + m[1] < m[2] - (1e-6 * m[2] + 1e-12) {
+        let reason = format!(
+            "breaks the triangle inequality (principal moments {:.6e} + {:.6e} < {:.6e})",
+            m[0], m[1], m[2]
+        );
+        (InertiaIssue::TriangleInequality, reason)
+    } else {
+        return Ok(None);
+    };
+    if strict {
+        return Err(bad(format!("{reason}; refused by strict inertia checks")));
     }
-    Ok(())
+    Ok(Some(issue))
 }
 
 fn check_joint(path: &Path, joint: &urdf_rs::Joint) -> Result<(), ModelError> {

@@ -35,12 +35,8 @@ const ROBOTS: [(&str, Root); 6] = [
 fn every_fixture_robot_matches_saffron() {
     for (path, root) in ROBOTS {
         let full = format!("{}/../../{path}", env!("CARGO_MANIFEST_DIR"));
-        let options = LoadOptions {
-            root,
-            // Real URDFs carry placeholder inertias on sensor links (as the Pinocchio fixtures).
-            allow_unphysical_inertia: true,
-        };
-        let model = load_urdf_with(&full, options).unwrap();
+        // Placeholder inertias on sensor links load as written (with a warning).
+        let (model, _warnings) = load_urdf_with(&full, &LoadOptions::new(root)).unwrap();
         let sim_options = RapierOptions {
             ground: None,
             ..RapierOptions::default()

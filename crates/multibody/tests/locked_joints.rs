@@ -142,7 +142,7 @@ fn lock_patterns_and_angles_must_name_joints() {
             locked_angles: angles.iter().map(|(n, a)| (n.to_string(), *a)).collect(),
             ..LoadOptions::new(Root::FreeFlyer)
         };
-        load_urdf_with(&path, &options).err().expect("refused")
+        load_urdf_with(&path, &options).expect_err("refused")
     };
     let error = with(&["FL_*", "*gripper*"], &[]);
     assert!(

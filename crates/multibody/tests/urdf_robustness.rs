@@ -145,8 +145,7 @@ fn negative_moment_beyond_rounding_is_always_an_error() {
         .unwrap()
         .replace("izz=\"-3.5e-8\"", "izz=\"-2e-6\"");
     let error = load_urdf_str_with(&text, Path::new("antenna.urdf"), &options(false))
-        .err()
-        .expect("a moment of -2e-6 kg m^2 exceeds the 1e-6 rounding tolerance");
+        .expect_err("a moment of -2e-6 kg m^2 exceeds the 1e-6 rounding tolerance");
     let message = error.to_string();
     assert!(
         matches!(&error, ModelError::BadInertia { link, .. } if link == "antenna_link"),

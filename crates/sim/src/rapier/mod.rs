@@ -67,8 +67,13 @@
 //! are [`RapierError`]s naming the step and the quantity.
 //!
 //! # Contacts
-//! Colliders come from [`RapierOptions::contact_shapes`]. Robot colliders only touch the
-//! environment (the ground): no self-collision. Shapes welded to the world are fixed colliders,
+//! Colliders come from [`RapierOptions::contact_shapes`] ([`link_shapes_from_urdf`] gives every
+//! link of a URDF one or more). Robot colliders only touch the environment (the ground), through
+//! collision groups: no self-collision, between adjacent links or any others, so rapier's broad
+//! phase never even pairs two robot colliders and the cost of a shape is its pairs with the
+//! ground. (Adjacent links' hulls and fitted capsules overlap at their joints by construction,
+//! and non-adjacent ones do too in the shipped robots' standing postures: 15 body pairs of the
+//! biped's capsules — hips, shoulders, neck against pelvis and torso — and one of the G1's.) Shapes welded to the world are fixed colliders,
 //! inert against the robot. The ground is a half-space with its surface at height 0; if it breaks
 //! away ([`GroundSpec::breaks_at`]) its collider is removed at the first step starting at or after
 //! that time, and a second half-space is added at height `−drop` in the same step (so the robot
@@ -79,8 +84,19 @@
 //! substeps of a step: force = impulse / dt.
 
 mod convert;
+mod link_shapes;
+mod meshes;
 mod shapes;
 
+pub use link_shapes::{
+    fitted_capsules, link_shapes_from_urdf, simplified_hull, LinkShapeOptions, LinkShapes,
+    SkippedMesh, CAPSULE_MIN_SEGMENT, CAPSULE_RADIUS_MAX, CAPSULE_RADIUS_MIN,
+    DEFAULT_MAX_HULL_VERTICES,
+};
+pub use meshes::{
+    parse_dae, parse_obj, parse_stl, read_mesh_vertices, resolve_mesh_path, ros_package_path,
+    MeshError,
+};
 pub use shapes::{collision_shapes_from_urdf, collision_shapes_from_urdf_str, ContactShape, Shape};
 
 use convert::{pose_to_se3, quat_to_glam, quat_to_na, se3_to_pose, to_glam, to_na};
@@ -572,30 +588,12 @@ impl RapierSim {
 
         // Contact shapes.
         let mut contact_bodies: Vec<ContactBody> = Vec::new();
-        for shape in &options.contact_shapes {
-            let (rapier_shape, in_shape) = match shape.shape {
-                Shape::Box { half_extents } => (
-                    SharedShape::cuboid(half_extents.x, half_extents.y, half_extents.z),
-                    Se3::identity(),
-                ),
-                Shape::Sphere { radius } => (SharedShape::ball(radius), Se3::identity()),
-                // Rapier's cylinder is along y: turn y into z.
-                Shape::Cylinder {
-                    radius,
-                    half_height,
-                } => (
-                    SharedShape::cylinder(half_height, radius),
-                    Se3::new(
-                        Rotation3::from_axis_angle(&Vector3::x_axis(), std::f64::consts::FRAC_PI_2)
-                            .into_inner(),
-                        Vector3::zeros(),
-                    ),
-                ),
-                Shape::Capsule {
-                    radius,
-                    half_height,
-                } => (SharedShape::capsule_z(half_height, radius), Se3::identity()),
-            };
+        for (index, shape) in options.contact_shapes.iter().enumerate() {
+            let (rapier_shape, in_shape) =
+                rapier_shape(&shape.shape).ok_or_else(|| RapierError::BadContactShape {
+                    index,
+                    why: "its points have no convex hull (all in a plane)".into(),
+                })?;
             let builder = ColliderBuilder::new(rapier_shape)
                 .density(0.0)
                 .friction(options.friction)
@@ -1184,6 +1182,40 @@ pub fn mass_properties(mass: f64, com: &Vector3<f64>, rotational: &Matrix3<f64>)
         to_glam(&values.map(|x| x.max(0.0))),
         quat_to_glam(&frame),
     )
+}
+
+/// Rapier's shape for `shape` and its placement in the shape's frame (rapier's cylinder is along
+/// y: turned into z); `None` for a convex hull of coplanar points.
+fn rapier_shape(shape: &Shape) -> Option<(SharedShape, Se3)> {
+    Some(match shape {
+        Shape::Box { half_extents } => (
+            SharedShape::cuboid(half_extents.x, half_extents.y, half_extents.z),
+            Se3::identity(),
+        ),
+        Shape::Sphere { radius } => (SharedShape::ball(*radius), Se3::identity()),
+        Shape::Cylinder {
+            radius,
+            half_height,
+        } => (
+            SharedShape::cylinder(*half_height, *radius),
+            Se3::new(
+                Rotation3::from_axis_angle(&Vector3::x_axis(), std::f64::consts::FRAC_PI_2)
+                    .into_inner(),
+                Vector3::zeros(),
+            ),
+        ),
+        Shape::Capsule {
+            radius,
+            half_height,
+        } => (
+            SharedShape::capsule_z(*half_height, *radius),
+            Se3::identity(),
+        ),
+        Shape::ConvexHull { points } => {
+            let points: Vec<_> = points.iter().map(to_glam).collect();
+            (SharedShape::convex_hull(&points)?, Se3::identity())
+        }
+    })
 }
 
 fn insert_ground(world: &mut PhysicsWorld, height: f64, friction: f64) -> ColliderHandle {

@@ -2,8 +2,10 @@
 //!
 //! A [`Model`] carries no geometry, so the shapes that touch the ground are an input of the
 //! simulator: [`ContactShape`]s, each a primitive placed in a body's frame. They can be written by
-//! hand (e.g. a sole box under each ankle) or read from a URDF's `<collision>` elements with
-//! [`collision_shapes_from_urdf`].
+//! hand (e.g. a sole box under each ankle), read from a URDF's `<collision>` primitives with
+//! [`collision_shapes_from_urdf`], or given to every link with
+//! [`link_shapes_from_urdf`](super::link_shapes_from_urdf) (meshes as convex hulls, capsules
+//! where a link has no geometry).
 
 use super::RapierError;
 use nalgebra::{Matrix3, Vector3};
@@ -13,7 +15,7 @@ use std::path::Path;
 
 /// A primitive shape in its own frame. Cylinders and capsules have their axis along the frame's
 /// z axis (the URDF convention; rapier's own are along y, the conversion is done inside).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub enum Shape {
     /// A box of the given half extents along x, y, z.
     Box {
@@ -32,6 +34,10 @@ pub enum Shape {
         radius: f64,
         half_height: f64,
     },
+    /// The convex hull of these points (at least four, not all in a plane).
+    ConvexHull {
+        points: Vec<Vector3<f64>>,
+    },
 }
 
 impl Shape {
@@ -44,21 +50,33 @@ impl Shape {
                 Err(format!("{name} must be finite and positive, got {x}"))
             }
         };
-        match *self {
+        match self {
+            Shape::ConvexHull { points } => {
+                if points.len() < 4 {
+                    return Err(format!(
+                        "a convex hull needs 4 points, got {}",
+                        points.len()
+                    ));
+                }
+                match points.iter().find(|p| !p.iter().all(|x| x.is_finite())) {
+                    Some(p) => Err(format!("non-finite hull point {:?}", p.as_slice())),
+                    None => Ok(()),
+                }
+            }
             Shape::Box { half_extents } => {
                 positive("half_extents.x", half_extents.x)?;
                 positive("half_extents.y", half_extents.y)?;
                 positive("half_extents.z", half_extents.z)
             }
-            Shape::Sphere { radius } => positive("radius", radius),
+            Shape::Sphere { radius } => positive("radius", *radius),
             Shape::Cylinder {
                 radius,
                 half_height,
             } => {
-                positive("radius", radius)?;
-                positive("half_height", half_height)
+                positive("radius", *radius)?;
+                positive("half_height", *half_height)
             }
-            Shape::Capsule {
+            &Shape::Capsule {
                 radius,
                 half_height,
             } => {
@@ -129,8 +147,41 @@ pub fn collision_shapes_from_urdf_str(
     text: &str,
     model: &Model,
 ) -> Result<(Vec<ContactShape>, Vec<String>), String> {
-    let robot = urdf_rs::read_from_string(text)
-        .map_err(|e| e.to_string().lines().next().unwrap_or("").to_string())?;
+    let robot = parse_urdf(text)?;
+    Ok(urdf_collisions(&robot, model, &mut |mesh| {
+        MeshShape::Skipped(format!("mesh '{}' skipped", mesh.filename))
+    }))
+}
+
+/// urdf-rs's parse, its error cut to its first line.
+pub(crate) fn parse_urdf(text: &str) -> Result<urdf_rs::Robot, String> {
+    urdf_rs::read_from_string(text)
+        .map_err(|e| e.to_string().lines().next().unwrap_or("").to_string())
+}
+
+/// A `<collision>` mesh as the URDF names it.
+pub(crate) struct MeshRef<'a> {
+    pub link: &'a str,
+    pub filename: &'a str,
+    pub scale: Option<[f64; 3]>,
+}
+
+/// What became of a mesh.
+pub(crate) enum MeshShape {
+    Built(Shape),
+    /// Skipped, with the warning to keep.
+    Skipped(String),
+    /// Skipped, the mesh handler keeping the record itself.
+    Recorded,
+}
+
+/// The shapes of every `<collision>` element of `robot` on the bodies of `model`, and a warning
+/// for each one skipped; `mesh` turns each mesh into a shape (or says why not).
+pub(crate) fn urdf_collisions(
+    robot: &urdf_rs::Robot,
+    model: &Model,
+    mesh: &mut dyn FnMut(MeshRef) -> MeshShape,
+) -> (Vec<ContactShape>, Vec<String>) {
     let mut shapes = Vec::new();
     let mut warnings = Vec::new();
     for link in &robot.links {
@@ -162,22 +213,22 @@ pub fn collision_shapes_from_urdf_str(
                 warnings.push(format!("{label}: non-finite origin, skipped"));
                 continue;
             }
-            let shape = match &collision.geometry {
-                urdf_rs::Geometry::Box { size } => Shape::Box {
-                    half_extents: Vector3::from(size.0) * 0.5,
-                },
-                urdf_rs::Geometry::Sphere { radius } => Shape::Sphere { radius: *radius },
-                urdf_rs::Geometry::Cylinder { radius, length } => Shape::Cylinder {
-                    radius: *radius,
-                    half_height: 0.5 * length,
-                },
-                urdf_rs::Geometry::Capsule { radius, length } => Shape::Capsule {
-                    radius: *radius,
-                    half_height: 0.5 * length,
-                },
-                urdf_rs::Geometry::Mesh { filename, .. } => {
-                    warnings.push(format!("{label}: mesh '{filename}' skipped"));
-                    continue;
+            let shape = match primitive(&collision.geometry) {
+                Ok(shape) => shape,
+                Err((filename, scale)) => {
+                    let reference = MeshRef {
+                        link: &link.name,
+                        filename,
+                        scale,
+                    };
+                    match mesh(reference) {
+                        MeshShape::Built(shape) => shape,
+                        MeshShape::Skipped(why) => {
+                            warnings.push(format!("{label}: {why}"));
+                            continue;
+                        }
+                        MeshShape::Recorded => continue,
+                    }
                 }
             };
             if let Err(why) = shape.check() {
@@ -194,5 +245,26 @@ pub fn collision_shapes_from_urdf_str(
             });
         }
     }
-    Ok((shapes, warnings))
+    (shapes, warnings)
+}
+
+/// The shape of a primitive geometry; a mesh's file name and scale otherwise.
+fn primitive(geometry: &urdf_rs::Geometry) -> Result<Shape, (&str, Option<[f64; 3]>)> {
+    Ok(match geometry {
+        urdf_rs::Geometry::Box { size } => Shape::Box {
+            half_extents: Vector3::from(size.0) * 0.5,
+        },
+        urdf_rs::Geometry::Sphere { radius } => Shape::Sphere { radius: *radius },
+        urdf_rs::Geometry::Cylinder { radius, length } => Shape::Cylinder {
+            radius: *radius,
+            half_height: 0.5 * length,
+        },
+        urdf_rs::Geometry::Capsule { radius, length } => Shape::Capsule {
+            radius: *radius,
+            half_height: 0.5 * length,
+        },
+        urdf_rs::Geometry::Mesh { filename, scale } => {
+            return Err((filename, scale.as_ref().map(|s| s.0)))
+        }
+    })
 }

@@ -3,8 +3,12 @@
 //! G1 humanoid (nv = 49, the default) or the project's own biped (`models/biped.urdf`, nv = 31).
 //!
 //! ```text
-//! cargo run -p saffron-sim --release --example rapier_humanoid_rtf [seconds] [substeps] [g1|biped]
+//! cargo run -p saffron-sim --release --example rapier_humanoid_rtf [seconds] [substeps] [g1|biped] [links|soles]
 //! ```
+//!
+//! With `links` (the default) every other link collides with the ground too
+//! ([`link_shapes_from_urdf`]: URDF primitives, meshes as convex hulls, fitted capsules); with
+//! `soles` only the two sole boxes do.
 //!
 //! Prints steps per second, the real-time factor, and where the time goes: rapier's
 //! `PhysicsPipeline::step`, the backend's own work inside `RapierSim::step`, and the PD.
@@ -12,7 +16,8 @@
 use nalgebra::{DMatrix, DVector, Matrix6xX, Vector3};
 use saffron_multibody::{compute_frame_jacobian, crba, gravity_torques, Data, Model, Root};
 use saffron_sim::rapier::{
-    collision_shapes_from_urdf, ContactShape, RapierOptions, RapierSim, Shape,
+    collision_shapes_from_urdf, link_shapes_from_urdf, ContactShape, LinkShapeOptions,
+    RapierOptions, RapierSim, Shape,
 };
 use std::time::{Duration, Instant};
 
@@ -112,6 +117,24 @@ impl Robot {
             .chain([("left_elbow_joint", elbow), ("right_elbow_joint", elbow)])
     }
 
+    /// The shapes of every link but the feet (which carry the sole boxes).
+    fn link_shapes(self, model: &Model) -> Vec<ContactShape> {
+        let shapes = link_shapes_from_urdf(self.urdf(), model, &LinkShapeOptions::default())
+            .expect("URDF reads");
+        if let Some(summary) = shapes.skipped_meshes_summary() {
+            eprintln!("warning: {summary}");
+        }
+        let feet: Vec<_> = FEET
+            .iter()
+            .map(|f| model.frames[model.frame_id(f).expect("foot frame")].body)
+            .collect();
+        shapes
+            .shapes
+            .into_iter()
+            .filter(|s| !feet.contains(&s.body))
+            .collect()
+    }
+
     /// Gap (m) between the soles and the ground at the start.
     fn clearance(self) -> f64 {
         match self {
@@ -126,7 +149,7 @@ fn lowest_point(data: &Data, shapes: &[ContactShape]) -> f64 {
     shapes
         .iter()
         .flat_map(|s| {
-            let Shape::Box { half_extents: h } = s.shape else {
+            let Shape::Box { half_extents: h } = &s.shape else {
                 panic!("the soles are boxes, got {:?}", s.shape)
             };
             let pose = data.o_m_i[s.body.expect("feet move")].compose(&s.placement);
@@ -144,9 +167,21 @@ fn main() {
     let seconds: f64 = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(3.0);
     let substeps: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(4);
     let robot = Robot::from_arg(args.get(3).map(String::as_str));
+    let every_link = match args.get(4).map(String::as_str) {
+        None | Some("links") => true,
+        Some("soles") => false,
+        Some(other) => {
+            eprintln!("unknown shape set '{other}': expected links or soles");
+            std::process::exit(2)
+        }
+    };
 
     let model = saffron_multibody::load_urdf(robot.urdf(), Root::FreeFlyer).expect("robot loads");
-    let contact_shapes = robot.sole_boxes(&model);
+    let soles = robot.sole_boxes(&model);
+    let mut contact_shapes = soles.clone();
+    if every_link {
+        contact_shapes.extend(robot.link_shapes(&model));
+    }
     let options = RapierOptions {
         substeps,
         contact_shapes,
@@ -162,7 +197,7 @@ fn main() {
     }
     let mut data = Data::new(&model);
     saffron_multibody::forward_kinematics_positions(&model, &mut data, q_ref.as_slice());
-    q_ref[2] += robot.clearance() - lowest_point(&data, &options.contact_shapes);
+    q_ref[2] += robot.clearance() - lowest_point(&data, &soles);
     sim.set_state(q_ref.as_slice(), DVector::zeros(model.nv).as_slice())
         .expect("state");
 
@@ -255,21 +290,27 @@ fn main() {
                 q[worst.0] - q_ref[worst.0],
                 v.amax(),
                 v.iamax(),
-                sim.contacts().iter().map(|c| c.normal_force.z).collect::<Vec<_>>()
+                sim.contacts()[..soles.len()].iter().map(|c| c.normal_force.z).collect::<Vec<_>>()
             );
         }
     }
     let wall = start.elapsed();
     let timings = sim.step_timings();
     let (q, _) = sim.state();
-    let forces: Vec<f64> = sim.contacts().iter().map(|c| c.normal_force.z).collect();
+    // The sole bodies come first: their shapes were given first.
+    let forces: Vec<f64> = sim.contacts()[..soles.len()]
+        .iter()
+        .map(|c| c.normal_force.z)
+        .collect();
     let weight = model.total_mass() * 9.81;
     let per_step = |d: Duration| d.as_secs_f64() / steps as f64 * 1e6;
     println!(
-        "{} (nv = {}), {} sole boxes, dt = {} ms, {substeps} substeps, {seconds} s simulated",
+        "{} (nv = {}), {} sole boxes and {} other shapes, dt = {} ms, {substeps} substeps, \
+         {seconds} s simulated",
         robot.label(),
         model.nv,
-        options.contact_shapes.len(),
+        soles.len(),
+        options.contact_shapes.len() - soles.len(),
         options.dt * 1e3
     );
     println!(
@@ -287,14 +328,18 @@ fn main() {
     );
     println!(
         "final base height {:.4} m (start {:.4}), foot normal forces {:?} N (weight {:.1} N), \
-         feet in contact: {:?}",
+         feet in contact: {:?}, other bodies in contact: {}",
         q[2],
         q_ref[2],
         forces,
         weight,
-        sim.contacts()
+        sim.contacts()[..soles.len()]
             .iter()
             .map(|c| c.in_contact)
-            .collect::<Vec<_>>()
+            .collect::<Vec<_>>(),
+        sim.contacts()[soles.len()..]
+            .iter()
+            .filter(|c| c.in_contact)
+            .count()
     );
 }

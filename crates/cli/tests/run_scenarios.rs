@@ -329,6 +329,7 @@ fn shipped_whole_body_scenario_writes_the_issue_columns_and_a_plot() {
         "feet_in_contact",
         "qp_status",
         "cycle_us",
+        "other_contacts",
     ] {
         assert!(
             header.split(',').any(|c| c == column),

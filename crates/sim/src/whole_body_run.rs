@@ -2,7 +2,8 @@
 //! whole-body controller in the loop of rapier, one row per step from t = 0.
 
 use crate::rapier::{
-    collision_shapes_from_urdf, ContactShape, GroundSpec, RapierError, RapierOptions, RapierSim,
+    link_shapes_from_urdf, ContactShape, GroundSpec, LinkShapeOptions, RapierError, RapierOptions,
+    RapierSim,
 };
 use crate::saff_run::RunError;
 use crate::whole_body_scenario::WholeBodyScenario;
@@ -18,7 +19,7 @@ use std::io::Write;
 use std::time::Instant;
 
 /// The CSV header of a whole-body run.
-pub const CSV_HEADER: &str = "t,com_x,com_y,com_z,base_roll,base_pitch,rel_error,max_tau_ratio,feet_in_contact,qp_status,qp_path,cycle_us";
+pub const CSV_HEADER: &str = "t,com_x,com_y,com_z,base_roll,base_pitch,rel_error,max_tau_ratio,feet_in_contact,qp_status,qp_path,cycle_us,other_contacts";
 
 /// Which path the allocation took in one cycle.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -64,6 +65,8 @@ pub struct WholeBodyRow {
     pub qp_path: QpPath,
     /// Controller compute time of this step, µs.
     pub cycle_us: f64,
+    /// Bodies other than the feet touching the ground during the last step.
+    pub other_contacts: usize,
     /// Wall time of the simulator's step from this state (torques in, rapier's step, state
     /// out), µs; not in the CSV.
     pub sim_us: f64,
@@ -98,7 +101,7 @@ impl WholeBodyRun {
             };
             writeln!(
                 out,
-                "{},{},{},{},{},{},{},{},{},{status},{},{:.2}",
+                "{},{},{},{},{},{},{},{},{},{status},{},{:.2},{}",
                 r.t,
                 r.com.x,
                 r.com.y,
@@ -109,7 +112,8 @@ impl WholeBodyRun {
                 r.max_tau_ratio,
                 r.feet_in_contact,
                 r.qp_path.name(),
-                r.cycle_us
+                r.cycle_us,
+                r.other_contacts
             )?;
         }
         Ok(())
@@ -289,7 +293,15 @@ pub fn setup(scenario: &WholeBodyScenario) -> Result<Setup, RunError> {
     let rotation = base_rotation(&q);
     let push = rotation.inverse() * Vector3::from(scenario.perturbation.base_velocity);
     v.fixed_rows_mut::<3>(0).copy_from(&push);
-    let (urdf_shapes, _) = collision_shapes_from_urdf(path, &model)?;
+    let shape_options = LinkShapeOptions {
+        package_path: scenario.package_path.clone(),
+        ..LinkShapeOptions::default()
+    };
+    let link_shapes = link_shapes_from_urdf(path, &model, &shape_options)?;
+    if let Some(summary) = link_shapes.skipped_meshes_summary() {
+        eprintln!("warning: {}: {summary}", path.display());
+    }
+    let urdf_shapes = link_shapes.shapes;
     let foot_bodies: Vec<Option<usize>> = feet.iter().map(|&f| model.frames[f].body).collect();
     let mut shapes: Vec<ContactShape> = urdf_shapes
         .into_iter()
@@ -408,11 +420,13 @@ pub fn run_whole_body_with(
         let tau = &torques;
         let (roll, pitch, _) = base_rotation(q).euler_angles();
         let relative = data.com - data.o_m_f[feet[0]].translation;
-        let feet_in_contact = sim
-            .contacts()
-            .iter()
-            .filter(|c| c.in_contact && foot_bodies.contains(&c.body))
-            .count();
+        let touching = |foot: bool| {
+            sim.contacts()
+                .iter()
+                .filter(|c| c.in_contact && foot_bodies.contains(&c.body) == foot)
+                .count()
+        };
+        let (feet_in_contact, other_contacts) = (touching(true), touching(false));
         let after_break = run.break_time.is_some_and(|tb| t > tb);
         airborne |= after_break && feet_in_contact == 0;
         if airborne && run.landing.is_none() && feet_in_contact > 0 {
@@ -432,6 +446,7 @@ pub fn run_whole_body_with(
             feet_in_contact,
             qp_path: QpPath::of(controller.controller.status()),
             cycle_us,
+            other_contacts,
             sim_us: 0.0,
         });
         for (i, &dof) in actuated.iter().enumerate() {

@@ -15,6 +15,7 @@
 //! sole_offset = [0.0, 0.0, 0.0]          # sole centre in the foot frame (for ankle-frame feet)
 //! friction = 0.8
 //! trunk = "pelvis"                       # default: the root link
+//! package_path = ["../meshes"]           # package:// roots (relative to this file), then ROS_PACKAGE_PATH
 //! [robot.initial_posture]                # joint name (or name without "_joint") = angle
 //! left_knee = 0.6
 //! [controller]
@@ -81,6 +82,8 @@ struct RobotTable {
     #[serde(default = "default_friction")]
     friction: f64,
     trunk: Option<String>,
+    #[serde(default)]
+    package_path: Vec<String>,
     #[serde(default)]
     initial_posture: BTreeMap<String, f64>,
 }
@@ -198,6 +201,8 @@ pub struct WholeBodyScenario {
     pub sole_offset: [f64; 3],
     pub friction: f64,
     pub trunk: Option<String>,
+    /// Directories searched for the URDF's `package://` meshes (before `ROS_PACKAGE_PATH`).
+    pub package_path: Vec<PathBuf>,
     /// Joint name (as written in the file) → angle, rad.
     pub initial_posture: BTreeMap<String, f64>,
     pub controller: WholeBodyKind,
@@ -253,7 +258,8 @@ impl WholeBodyScenario {
                 Err(err(format!("{key} = {v} must be a positive number")))
             }
         };
-        let model = path.parent().unwrap_or(Path::new(".")).join(&file.model);
+        let directory = path.parent().unwrap_or(Path::new("."));
+        let model = directory.join(&file.model);
         if !model.is_file() {
             return Err(err(format!(
                 "model = \"{}\": no such URDF file ({})",
@@ -355,6 +361,12 @@ impl WholeBodyScenario {
             sole_offset: file.robot.sole_offset,
             friction: positive("[robot] friction", file.robot.friction)?,
             trunk: file.robot.trunk,
+            package_path: file
+                .robot
+                .package_path
+                .iter()
+                .map(|p| directory.join(p))
+                .collect(),
             initial_posture: file.robot.initial_posture,
             controller,
             gains,

@@ -7,7 +7,7 @@
 //!   moments and frame computed here ([`mass_properties`]: parry's own
 //!   `MassProperties::with_inertia_matrix` loses the principal frame of small tensors). The
 //!   body's rapier frame *is* its Saffron joint frame, except for a floating root (see below).
-//!   Contact colliders have zero density: they add no mass. Mass properties are computed at
+//!   Contact colliders add no mass (exactly: see [`massless_collider`]). Mass properties are computed at
 //!   construction (rapier would otherwise only do it at the first step's user-change pass).
 //! - `Revolute`/`Continuous{axis}` → a multibody joint with one free angular DoF, `Prismatic{axis}`
 //!   → one free linear DoF. Rapier's joint DoF is the local x axis of the joint frames, so both
@@ -594,11 +594,12 @@ impl RapierSim {
                     index,
                     why: "its points have no convex hull (all in a plane)".into(),
                 })?;
-            let builder = ColliderBuilder::new(rapier_shape)
-                .density(0.0)
-                .friction(options.friction)
-                .restitution(0.0)
-                .collision_groups(robot_groups());
+            let collider = |shape: SharedShape| {
+                ColliderBuilder::new(shape)
+                    .friction(options.friction)
+                    .restitution(0.0)
+                    .collision_groups(robot_groups())
+            };
             match shape.body {
                 Some(b) => {
                     let local = offset(b)
@@ -606,7 +607,7 @@ impl RapierSim {
                         .compose(&shape.placement)
                         .compose(&in_shape);
                     let handle = world.insert_collider(
-                        builder.position(se3_to_pose(&local)).build(),
+                        massless_collider(collider, rapier_shape, &local),
                         Some(bodies[b]),
                     );
                     match contact_bodies.iter_mut().find(|c| c.body == b) {
@@ -619,7 +620,8 @@ impl RapierSim {
                 }
                 None => {
                     let pose = shape.placement.compose(&in_shape);
-                    world.insert_collider(builder.position(se3_to_pose(&pose)).build(), None);
+                    let fixed = collider(rapier_shape).position(se3_to_pose(&pose)).build();
+                    world.insert_collider(fixed, None);
                 }
             }
         }
@@ -1182,6 +1184,27 @@ pub fn mass_properties(mass: f64, com: &Vector3<f64>, rotational: &Matrix3<f64>)
         to_glam(&values.map(|x| x.max(0.0))),
         quat_to_glam(&frame),
     )
+}
+
+/// A collider that adds exactly nothing to its body's mass properties, its shape placed at
+/// `local` in the body's rapier frame.
+///
+/// Rapier sums a body's collider mass properties with its own (`additional`) ones, and any
+/// collider that is not exactly `MassProperties::zero()` in the body frame — a zero-density
+/// shape off the body's origin has a centre of mass there — sends the sum through
+/// `MassProperties::with_inertia_matrix`, whose eigen-decomposition corrupts small tensors
+/// (54 % of the largest entry on the G1 with every link's shapes; see [`mass_properties`]). So
+/// the shape is wrapped in a one-part compound carrying the placement, the collider sits at the
+/// body's origin, and its mass properties are set to zero.
+fn massless_collider(
+    collider: impl Fn(SharedShape) -> ColliderBuilder,
+    shape: SharedShape,
+    local: &Se3,
+) -> rapier3d_f64::prelude::Collider {
+    let placed = SharedShape::compound(vec![(se3_to_pose(local), shape)]);
+    collider(placed)
+        .mass_properties(MassProperties::default())
+        .build()
 }
 
 /// Rapier's shape for `shape` and its placement in the shape's frame (rapier's cylinder is along

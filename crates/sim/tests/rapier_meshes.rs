@@ -110,7 +110,7 @@ fn package_urls_resolve() {
     std::fs::create_dir_all(&elsewhere).unwrap();
     let expected = Some(meshes.join("cube.obj"));
     assert_eq!(
-        resolve_mesh_path(url, &elsewhere, &[share.clone()]),
+        resolve_mesh_path(url, &elsewhere, std::slice::from_ref(&share)),
         expected
     );
     assert_eq!(
@@ -127,7 +127,11 @@ fn package_urls_resolve() {
     std::fs::create_dir_all(&urdf_dir).unwrap();
     assert_eq!(resolve_mesh_path(url, &urdf_dir, &[]), expected);
     assert_eq!(
-        resolve_mesh_path("package://my_robot", &urdf_dir, &[share.clone()]),
+        resolve_mesh_path(
+            "package://my_robot",
+            &urdf_dir,
+            std::slice::from_ref(&share)
+        ),
         None
     );
     assert_eq!(

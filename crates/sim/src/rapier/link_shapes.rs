@@ -251,7 +251,7 @@ fn searched(urdf_dir: &Path, package_path: &[PathBuf]) -> String {
 pub fn fitted_capsules(model: &Model, body: usize) -> Vec<ContactShape> {
     let inertia = &model.inertias[body];
     let mass = inertia.mass;
-    if !(mass > 0.0) {
+    if mass.is_nan() || mass <= 0.0 {
         return Vec::new();
     }
     let rotational = (inertia.rotational + inertia.rotational.transpose()) * 0.5;

@@ -78,6 +78,9 @@ pub fn ros_package_path() -> Vec<PathBuf> {
         .unwrap_or_default()
 }
 
+/// A mesh format's reader: the file's bytes to its vertices, or why not.
+type Parser = fn(&[u8]) -> Result<Vec<Vector3<f64>>, String>;
+
 /// The vertices of a mesh file, chosen by its extension (case-insensitive: `.stl`, `.obj`,
 /// `.dae`).
 ///
@@ -90,7 +93,7 @@ pub fn read_mesh_vertices(path: &Path) -> Result<Vec<Vector3<f64>>, MeshError> {
         .extension()
         .and_then(|e| e.to_str())
         .map(str::to_ascii_lowercase);
-    let parse: fn(&[u8]) -> Result<Vec<Vector3<f64>>, String> = match extension.as_deref() {
+    let parse: Parser = match extension.as_deref() {
         Some("stl") => parse_stl,
         Some("obj") => |bytes| parse_obj(&String::from_utf8_lossy(bytes)),
         Some("dae") => |bytes| parse_dae(&String::from_utf8_lossy(bytes)),

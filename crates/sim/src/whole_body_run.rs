@@ -2,7 +2,7 @@
 //! whole-body controller in the loop of rapier, one row per step from t = 0.
 
 use crate::rapier::{
-    collision_shapes_from_urdf, BodyContact, ContactShape, GroundSpec, RapierError, RapierOptions,
+    link_shapes_from_urdf, ContactShape, GroundSpec, LinkShapeOptions, RapierError, RapierOptions,
     RapierSim,
 };
 use crate::support::SupportPolygon;
@@ -334,7 +334,15 @@ pub fn setup(scenario: &WholeBodyScenario) -> Result<Setup, RunError> {
     let rotation = base_rotation(&q);
     let push = rotation.inverse() * Vector3::from(scenario.perturbation.base_velocity);
     v.fixed_rows_mut::<3>(0).copy_from(&push);
-    let (urdf_shapes, _) = collision_shapes_from_urdf(path, &model)?;
+    let shape_options = LinkShapeOptions {
+        package_path: scenario.package_path.clone(),
+        ..LinkShapeOptions::default()
+    };
+    let link_shapes = link_shapes_from_urdf(path, &model, &shape_options)?;
+    if let Some(summary) = link_shapes.skipped_meshes_summary() {
+        eprintln!("warning: {}: {summary}", path.display());
+    }
+    let urdf_shapes = link_shapes.shapes;
     let foot_bodies: Vec<Option<usize>> = feet.iter().map(|&f| model.frames[f].body).collect();
     let mut shapes: Vec<ContactShape> = urdf_shapes
         .into_iter()
@@ -470,19 +478,13 @@ pub fn run_whole_body_with(
         let com_velocity = mb::com_jacobian(model, &mut data, q.as_slice()) * v;
         mb::update_frame_placements(model, &mut data);
         let relative = data.com - data.o_m_f[feet[0]].translation;
-        let touching = |c: &&BodyContact| c.in_contact;
-        let feet_in_contact = sim
-            .contacts()
-            .iter()
-            .filter(touching)
-            .filter(|c| foot_bodies.contains(&c.body))
-            .count();
-        let other_contacts = sim
-            .contacts()
-            .iter()
-            .filter(touching)
-            .filter(|c| !foot_bodies.contains(&c.body))
-            .count();
+        let touching = |foot: bool| {
+            sim.contacts()
+                .iter()
+                .filter(|c| c.in_contact && foot_bodies.contains(&c.body) == foot)
+                .count()
+        };
+        let (feet_in_contact, other_contacts) = (touching(true), touching(false));
         let ground_force = sim.contacts().iter().map(|c| c.normal_force.z).sum();
         support.set(&data, feet, |i| foot_forces[i] > 0.0);
         let after_break = run.break_time.is_some_and(|tb| t > tb);

@@ -7,7 +7,7 @@
 //!   moments and frame computed here ([`mass_properties`]: parry's own
 //!   `MassProperties::with_inertia_matrix` loses the principal frame of small tensors). The
 //!   body's rapier frame *is* its Saffron joint frame, except for a floating root (see below).
-//!   Contact colliders have zero density: they add no mass. Mass properties are computed at
+//!   Contact colliders add no mass (exactly: see [`massless_collider`]). Mass properties are computed at
 //!   construction (rapier would otherwise only do it at the first step's user-change pass).
 //! - `Revolute`/`Continuous{axis}` → a multibody joint with one free angular DoF, `Prismatic{axis}`
 //!   → one free linear DoF. Rapier's joint DoF is the local x axis of the joint frames, so both
@@ -67,8 +67,13 @@
 //! are [`RapierError`]s naming the step and the quantity.
 //!
 //! # Contacts
-//! Colliders come from [`RapierOptions::contact_shapes`]. Robot colliders only touch the
-//! environment (the ground): no self-collision. Shapes welded to the world are fixed colliders,
+//! Colliders come from [`RapierOptions::contact_shapes`] ([`link_shapes_from_urdf`] gives every
+//! link of a URDF one or more). Robot colliders only touch the environment (the ground), through
+//! collision groups: no self-collision, between adjacent links or any others, so rapier's broad
+//! phase never even pairs two robot colliders and the cost of a shape is its pairs with the
+//! ground. (Adjacent links' hulls and fitted capsules overlap at their joints by construction,
+//! and non-adjacent ones do too in the shipped robots' standing postures: 15 body pairs of the
+//! biped's capsules — hips, shoulders, neck against pelvis and torso — and one of the G1's.) Shapes welded to the world are fixed colliders,
 //! inert against the robot. The ground is a half-space with its surface at height 0; if it breaks
 //! away ([`GroundSpec::breaks_at`]) its collider is removed at the first step starting at or after
 //! that time, and a second half-space is added at height `−drop` in the same step (so the robot
@@ -79,8 +84,19 @@
 //! substeps of a step: force = impulse / dt.
 
 mod convert;
+mod link_shapes;
+mod meshes;
 mod shapes;
 
+pub use link_shapes::{
+    fitted_capsules, link_shapes_from_urdf, simplified_hull, LinkShapeOptions, LinkShapes,
+    SkippedMesh, CAPSULE_MIN_SEGMENT, CAPSULE_RADIUS_MAX, CAPSULE_RADIUS_MIN,
+    DEFAULT_MAX_HULL_VERTICES,
+};
+pub use meshes::{
+    parse_dae, parse_obj, parse_stl, read_mesh_vertices, resolve_mesh_path, ros_package_path,
+    MeshError,
+};
 pub use shapes::{collision_shapes_from_urdf, collision_shapes_from_urdf_str, ContactShape, Shape};
 
 use convert::{pose_to_se3, quat_to_glam, quat_to_na, se3_to_pose, to_glam, to_na};
@@ -572,35 +588,18 @@ impl RapierSim {
 
         // Contact shapes.
         let mut contact_bodies: Vec<ContactBody> = Vec::new();
-        for shape in &options.contact_shapes {
-            let (rapier_shape, in_shape) = match shape.shape {
-                Shape::Box { half_extents } => (
-                    SharedShape::cuboid(half_extents.x, half_extents.y, half_extents.z),
-                    Se3::identity(),
-                ),
-                Shape::Sphere { radius } => (SharedShape::ball(radius), Se3::identity()),
-                // Rapier's cylinder is along y: turn y into z.
-                Shape::Cylinder {
-                    radius,
-                    half_height,
-                } => (
-                    SharedShape::cylinder(half_height, radius),
-                    Se3::new(
-                        Rotation3::from_axis_angle(&Vector3::x_axis(), std::f64::consts::FRAC_PI_2)
-                            .into_inner(),
-                        Vector3::zeros(),
-                    ),
-                ),
-                Shape::Capsule {
-                    radius,
-                    half_height,
-                } => (SharedShape::capsule_z(half_height, radius), Se3::identity()),
+        for (index, shape) in options.contact_shapes.iter().enumerate() {
+            let (rapier_shape, in_shape) =
+                rapier_shape(&shape.shape).ok_or_else(|| RapierError::BadContactShape {
+                    index,
+                    why: "its points have no convex hull (all in a plane)".into(),
+                })?;
+            let collider = |shape: SharedShape| {
+                ColliderBuilder::new(shape)
+                    .friction(options.friction)
+                    .restitution(0.0)
+                    .collision_groups(robot_groups())
             };
-            let builder = ColliderBuilder::new(rapier_shape)
-                .density(0.0)
-                .friction(options.friction)
-                .restitution(0.0)
-                .collision_groups(robot_groups());
             match shape.body {
                 Some(b) => {
                     let local = offset(b)
@@ -608,7 +607,7 @@ impl RapierSim {
                         .compose(&shape.placement)
                         .compose(&in_shape);
                     let handle = world.insert_collider(
-                        builder.position(se3_to_pose(&local)).build(),
+                        massless_collider(collider, rapier_shape, &local),
                         Some(bodies[b]),
                     );
                     match contact_bodies.iter_mut().find(|c| c.body == b) {
@@ -621,7 +620,8 @@ impl RapierSim {
                 }
                 None => {
                     let pose = shape.placement.compose(&in_shape);
-                    world.insert_collider(builder.position(se3_to_pose(&pose)).build(), None);
+                    let fixed = collider(rapier_shape).position(se3_to_pose(&pose)).build();
+                    world.insert_collider(fixed, None);
                 }
             }
         }
@@ -1184,6 +1184,61 @@ pub fn mass_properties(mass: f64, com: &Vector3<f64>, rotational: &Matrix3<f64>)
         to_glam(&values.map(|x| x.max(0.0))),
         quat_to_glam(&frame),
     )
+}
+
+/// A collider that adds exactly nothing to its body's mass properties, its shape placed at
+/// `local` in the body's rapier frame.
+///
+/// Rapier sums a body's collider mass properties with its own (`additional`) ones, and any
+/// collider that is not exactly `MassProperties::zero()` in the body frame — a zero-density
+/// shape off the body's origin has a centre of mass there — sends the sum through
+/// `MassProperties::with_inertia_matrix`, whose eigen-decomposition corrupts small tensors
+/// (54 % of the largest entry on the G1 with every link's shapes; see [`mass_properties`]). So
+/// the shape is wrapped in a one-part compound carrying the placement, the collider sits at the
+/// body's origin, and its mass properties are set to zero.
+fn massless_collider(
+    collider: impl Fn(SharedShape) -> ColliderBuilder,
+    shape: SharedShape,
+    local: &Se3,
+) -> rapier3d_f64::prelude::Collider {
+    let placed = SharedShape::compound(vec![(se3_to_pose(local), shape)]);
+    collider(placed)
+        .mass_properties(MassProperties::default())
+        .build()
+}
+
+/// Rapier's shape for `shape` and its placement in the shape's frame (rapier's cylinder is along
+/// y: turned into z); `None` for a convex hull of coplanar points.
+fn rapier_shape(shape: &Shape) -> Option<(SharedShape, Se3)> {
+    Some(match shape {
+        Shape::Box { half_extents } => (
+            SharedShape::cuboid(half_extents.x, half_extents.y, half_extents.z),
+            Se3::identity(),
+        ),
+        Shape::Sphere { radius } => (SharedShape::ball(*radius), Se3::identity()),
+        Shape::Cylinder {
+            radius,
+            half_height,
+        } => (
+            SharedShape::cylinder(*half_height, *radius),
+            Se3::new(
+                Rotation3::from_axis_angle(&Vector3::x_axis(), std::f64::consts::FRAC_PI_2)
+                    .into_inner(),
+                Vector3::zeros(),
+            ),
+        ),
+        Shape::Capsule {
+            radius,
+            half_height,
+        } => (
+            SharedShape::capsule_z(*half_height, *radius),
+            Se3::identity(),
+        ),
+        Shape::ConvexHull { points } => {
+            let points: Vec<_> = points.iter().map(to_glam).collect();
+            (SharedShape::convex_hull(&points)?, Se3::identity())
+        }
+    })
 }
 
 fn insert_ground(world: &mut PhysicsWorld, height: f64, friction: f64) -> ColliderHandle {

@@ -45,7 +45,8 @@ fn saff_flight_eigenvalues_match_the_closed_form() {
         let jacobian =
             sampled_loop::one_step_jacobian(&model, &Plant::Flight, dt, &q, &v, &mut policy)
                 .expect("linearization");
-        let mut computed: Vec<Complex<f64>> = jacobian.complex_eigenvalues().iter().copied().collect();
+        let mut computed: Vec<Complex<f64>> =
+            jacobian.complex_eigenvalues().iter().copied().collect();
         let (a, b) = (k * dt * dt / mu, d * dt / mu);
         let mut expected = quadratic_roots(-(2.0 - a - b), 1.0 - b).to_vec();
         expected.extend([Complex::new(1.0, 0.0); 2]);
@@ -86,13 +87,19 @@ fn fixed_caps_leave_the_bipeds_flight_loop_unstable() {
 fn designed_caps_make_every_humanoids_sampled_loop_stable() {
     let limit = 1.0 + STABILITY_TOLERANCE;
     for scenario in ["scenarios/biped_fall.toml", "scenarios/g1_fall.toml"] {
-        let bounds = WholeBodyScenario::load(&repo_path(scenario)).expect("scenario").gains;
+        let bounds = WholeBodyScenario::load(&repo_path(scenario))
+            .expect("scenario")
+            .gains;
         for kind in [
             WholeBodyKind::Rcf,
             WholeBodyKind::JointImpedance,
             WholeBodyKind::AbsoluteCom,
         ] {
-            let controller = design(scenario, kind, SamplingDesign::Analyzed { gain_margin: 1.5 });
+            let controller = design(
+                scenario,
+                kind,
+                SamplingDesign::Analyzed { gain_margin: 1.5 },
+            );
             let report = controller.loop_design();
             println!("{scenario} {}: {report:?}", kind.name());
             assert!(report.stance.fast_radius <= limit, "{report:?}");

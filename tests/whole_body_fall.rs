@@ -204,3 +204,31 @@ fn scenario_substeps_reach_rapier() {
     assert!(difference > 1e-6, "substeps ignored: {difference}");
     assert!(difference < 1e-2, "both stand: {difference}");
 }
+
+/// Every controller kind closes the loop on the biped standing on firm ground for 1 s: no
+/// error, both feet down throughout, the trunk upright at the end.
+#[test]
+fn every_controller_kind_stands_on_firm_ground() {
+    for kind in ControllerKind::ALL {
+        let mut scenario =
+            WholeBodyScenario::load(&repo_path("scenarios/biped_fall.toml")).unwrap();
+        scenario.ground = None;
+        scenario.duration = 1.0;
+        scenario.controller = kind;
+        let run = run_whole_body(&scenario).unwrap();
+        assert!(run.error.is_none(), "{}: {:?}", kind.name(), run.error);
+        let last = run.rows.last().unwrap();
+        let tilt = last.base_roll.hypot(last.base_pitch).to_degrees();
+        eprintln!(
+            "{}: tilt {tilt:.2}° and |v_com| {:.4} m/s at 1 s",
+            kind.name(),
+            last.com_velocity.norm()
+        );
+        assert!(
+            run.rows.iter().skip(1).all(|r| r.feet_in_contact == 2),
+            "{}",
+            kind.name()
+        );
+        assert!(tilt < 5.0, "{}: tilt {tilt}°", kind.name());
+    }
+}

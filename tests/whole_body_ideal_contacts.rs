@@ -11,9 +11,9 @@ mod common;
 use common::repo_path;
 use nalgebra::{DMatrix, DVector, Matrix6xX};
 use saffron::control::task_force::actuated_dofs;
+use saffron::control::whole_body::WholeBodyKind;
 use saffron::multibody::spatial::{log3, Se3};
 use saffron::multibody::{self as mb, Data, Model};
-use saffron::control::whole_body::WholeBodyKind;
 use saffron::sim::whole_body_run::{base_rotation, setup, Setup};
 use saffron::sim::whole_body_scenario::WholeBodyScenario;
 

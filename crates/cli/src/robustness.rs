@@ -32,7 +32,11 @@ pub struct RobustnessArgs {
     /// A whole-body scenario whose ground breaks away (e.g. scenarios/biped_fall.toml).
     scenario: PathBuf,
     /// Drop heights, m.
-    #[arg(long, value_delimiter = ',', default_value = "0,0.2,0.4,0.6,0.8,1.0,1.2")]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "0,0.2,0.4,0.6,0.8,1.0,1.2"
+    )]
     drops: Vec<f64>,
     /// Controllers to compare: rcf, rcf-switching, inverse-dynamics, joint-impedance,
     /// absolute-com.
@@ -140,10 +144,18 @@ pub fn wilson(k: usize, n: usize) -> (f64, f64) {
     let centre = p + z * z / (2.0 * n);
     let half = z * (p * (1.0 - p) / n + z * z / (4.0 * n * n)).sqrt();
     let denominator = 1.0 + z * z / n;
-    (
-        ((centre - half) / denominator).max(0.0),
-        ((centre + half) / denominator).min(1.0),
-    )
+    // The bounds are exact at the ends: 0 successes cannot exclude 0, n cannot exclude 1.
+    let lo = if k == 0.0 {
+        0.0
+    } else {
+        (centre - half) / denominator
+    };
+    let hi = if k == n {
+        1.0
+    } else {
+        (centre + half) / denominator
+    };
+    (lo.max(0.0), hi.min(1.0))
 }
 
 /// A random perturbation, the same for trial `index` whatever the controller and the drop:
@@ -204,7 +216,10 @@ fn plan(args: &RobustnessArgs) -> Result<Plan, String> {
         ));
     };
     if args.trials == 0 || args.trials > MAX_TRIALS {
-        return Err(format!("--trials {}: between 1 and {MAX_TRIALS}", args.trials));
+        return Err(format!(
+            "--trials {}: between 1 and {MAX_TRIALS}",
+            args.trials
+        ));
     }
     if args.drops.is_empty() {
         return Err("--drops must not be empty".into());
@@ -396,7 +411,11 @@ fn progress(done: usize, total: usize, started: Instant) {
 }
 
 /// Runs every trial on all cores, each built when a worker takes it.
-fn run_trials(plan: &Plan, args: &RobustnessArgs, trials: &[Trial]) -> Result<Vec<Outcome>, String> {
+fn run_trials(
+    plan: &Plan,
+    args: &RobustnessArgs,
+    trials: &[Trial],
+) -> Result<Vec<Outcome>, String> {
     let next = AtomicUsize::new(0);
     let done = AtomicUsize::new(0);
     let results = Mutex::new(vec![Ok(Outcome::default()); trials.len()]);
@@ -411,7 +430,8 @@ fn run_trials(plan: &Plan, args: &RobustnessArgs, trials: &[Trial]) -> Result<Ve
                 let drop = args.drops[trial.drop];
                 let mut scenario = plan.templates[trial.controller].clone();
                 scenario.ground = Some((plan.breaks_at, drop));
-                scenario.perturbation = perturbation(args.seed, trial.index, &plan.joints, args.push);
+                scenario.perturbation =
+                    perturbation(args.seed, trial.index, &plan.joints, args.push);
                 let outcome = run_whole_body(&scenario)
                     .map(|run| outcome(&run, plan.weight, drop, scenario.dt))
                     .map_err(|e| format!("{}: {e}", plan.name));
@@ -482,12 +502,18 @@ fn plot(path: &Path, plan: &Plan, args: &RobustnessArgs, table: &Table) -> Resul
             .label(kind.name())
             .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], color.stroke_width(3)));
         chart
-            .draw_series(cells.iter().map(|&(x, _, lo, hi)| {
-                PathElement::new([(x, lo), (x, hi)], color.stroke_width(1))
-            }))
+            .draw_series(
+                cells.iter().map(|&(x, _, lo, hi)| {
+                    PathElement::new([(x, lo), (x, hi)], color.stroke_width(1))
+                }),
+            )
             .map_err(|e| text(&e))?;
         chart
-            .draw_series(cells.iter().map(|&(x, y, _, _)| Circle::new((x, y), 4, color.filled())))
+            .draw_series(
+                cells
+                    .iter()
+                    .map(|&(x, y, _, _)| Circle::new((x, y), 4, color.filled())),
+            )
             .map_err(|e| text(&e))?;
     }
     chart
@@ -507,7 +533,10 @@ mod tests {
     fn wilson_intervals_match_published_values() {
         // Wilson (1927) / Newcombe (1998) table: 81/263 → 0.2553–0.3662; 0/10 → 0–0.2775.
         let (lo, hi) = wilson(81, 263);
-        assert!((lo - 0.2553).abs() < 1e-4 && (hi - 0.3662).abs() < 1e-4, "{lo} {hi}");
+        assert!(
+            (lo - 0.2553).abs() < 1e-4 && (hi - 0.3662).abs() < 1e-4,
+            "{lo} {hi}"
+        );
         let (lo, hi) = wilson(0, 10);
         assert!(lo == 0.0 && (hi - 0.2775).abs() < 1e-4, "{hi}");
         let (lo, hi) = wilson(10, 10);

@@ -355,6 +355,8 @@ fn robustness_benchmark_prints_the_table_and_writes_csv_and_plot() {
         "0.1",
         "--trials",
         "1",
+        "--controllers",
+        "rcf,absolute-com",
         "--csv",
         csv.to_str().unwrap(),
         "--plot",
@@ -368,7 +370,11 @@ fn robustness_benchmark_prints_the_table_and_writes_csv_and_plot() {
         String::from_utf8_lossy(&out.stderr)
     );
     assert!(
-        stdout.contains("| drop [m] | rcf unperturbed | rcf perturbed |"),
+        stdout.contains("| drop [m] | rcf | absolute-com |"),
+        "{stdout}"
+    );
+    assert!(
+        stdout.contains("only the feet touch the ground"),
         "{stdout}"
     );
     let rows: Vec<String> = std::fs::read_to_string(&csv)
@@ -376,19 +382,68 @@ fn robustness_benchmark_prints_the_table_and_writes_csv_and_plot() {
         .lines()
         .map(String::from)
         .collect();
-    assert_eq!(
-        rows.len(),
-        5,
-        "header + unperturbed and perturbed per controller: {rows:?}"
-    );
+    assert_eq!(rows.len(), 3, "header + one trial per controller: {rows:?}");
+    assert!(rows[0].starts_with("drop,trial,controller,stands_again,"));
+    assert!(rows[1].starts_with("0.1,0,rcf,"), "{}", rows[1]);
     assert!(
-        rows[1].starts_with("0.1,0,rcf,true,"),
-        "unperturbed RCF stands: {}",
-        rows[1]
+        rows[2].starts_with("0.1,0,absolute-com,false,"),
+        "{}",
+        rows[2]
     );
-    assert!(rows[2].starts_with("0.1,0,absolute-com,"));
-    assert!(rows[3].starts_with("0.1,1,rcf,"));
     assert!(std::fs::read_to_string(&svg).unwrap().contains("<svg"));
+}
+
+#[test]
+fn robustness_prints_json_with_wilson_intervals() {
+    let out = saffron(&[
+        "robustness",
+        &repo("scenarios/biped_fall.toml"),
+        "--drops",
+        "0",
+        "--trials",
+        "1",
+        "--controllers",
+        "absolute-com",
+        "--json",
+    ]);
+    assert_eq!(out.status.code(), Some(0));
+    let value: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    let cell = &value["controllers"]["absolute-com"]["0"];
+    assert_eq!(cell["trials"], 1, "{value}");
+    assert!(value["criterion"]
+        .as_str()
+        .unwrap()
+        .contains("support polygon"));
+    let stood = cell["stood"].as_u64().unwrap();
+    let ci = cell["ci95"].as_array().unwrap();
+    // Wilson's interval of 0/1 is [0, 0.7935], of 1/1 [0.2065, 1].
+    let expected = if stood == 0 {
+        [0.0, 0.7935]
+    } else {
+        [0.2065, 1.0]
+    };
+    assert_eq!(ci[0].as_f64(), Some(expected[0]), "{value}");
+    assert_eq!(ci[1].as_f64(), Some(expected[1]), "{value}");
+}
+
+#[test]
+fn robustness_refuses_unknown_controllers_and_unbounded_work() {
+    let path = repo("scenarios/biped_fall.toml");
+    for (args, key) in [
+        (vec!["--controllers", "tsid"], "--controllers"),
+        (vec!["--trials", "0"], "--trials"),
+        (vec!["--trials", "1000000"], "--trials"),
+        (vec!["--push=-1"], "--push"),
+        (vec!["--drops=-0.1"], "--drops"),
+    ] {
+        let mut all = vec!["robustness", path.as_str()];
+        all.extend(args);
+        let out = saffron(&all);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{all:?}: {stderr}");
+        assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");
+        assert!(stderr.contains(key), "{all:?}: {stderr}");
+    }
 }
 
 #[test]

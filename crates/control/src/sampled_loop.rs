@@ -85,7 +85,9 @@ pub fn spectrum(
 ) -> Result<LoopSpectrum, ControlError> {
     let jacobian = one_step_jacobian(model, plant, dt, q, v, policy)?;
     let tangent = match plant {
-        Plant::Stance { contacts } if !contacts.is_empty() => contact_null_space(model, contacts, q),
+        Plant::Stance { contacts } if !contacts.is_empty() => {
+            contact_null_space(model, contacts, q)
+        }
         _ => DMatrix::identity(model.nv, model.nv),
     };
     // With the contacts welded, every step's velocity keeps them still and so, to first order,
@@ -292,7 +294,12 @@ impl<'m> Stepper<'m> {
     /// `v⁺` of the plant: `v + dt v̇` with ABA's `v̇` when free; with welded contacts the
     /// velocity-level KKT system `[M  J_cᵀ; J_c  0] [v⁺; −p] = [M v + dt (τ − h); 0]` (an
     /// impulse `p` that stops the contacts, as a rigid-contact simulator's step does).
-    fn next_velocity(&mut self, q: &[f64], v: &[f64], dt: f64) -> Result<DVector<f64>, ControlError> {
+    fn next_velocity(
+        &mut self,
+        q: &[f64],
+        v: &[f64],
+        dt: f64,
+    ) -> Result<DVector<f64>, ControlError> {
         let (model, data) = (&self.plant_model, &mut self.data);
         let v0 = DVector::from_column_slice(v);
         if self.contacts.is_empty() {
@@ -305,7 +312,8 @@ impl<'m> Stepper<'m> {
         let mass = mb::crba(model, data, q).clone();
         let h = mb::nonlinear_effects(model, data, q, v);
         let tau = DVector::from_column_slice(&self.tau);
-        rhs.rows_mut(0, nv).copy_from(&(&mass * &v0 + dt * (tau - h)));
+        rhs.rows_mut(0, nv)
+            .copy_from(&(&mass * &v0 + dt * (tau - h)));
         kkt.view_mut((0, 0), (nv, nv)).copy_from(&mass);
         mb::compute_joint_jacobians(model, data, q);
         for (c, &frame) in self.contacts.iter().enumerate() {
@@ -342,7 +350,11 @@ fn difference(model: &Model, q0: &[f64], q1: &[f64], out: &mut [f64]) {
                     .into_inner()
                 };
                 let (r0, r1) = (rotation(q0), rotation(q1));
-                let dp = Vector3::new(q1[iq] - q0[iq], q1[iq + 1] - q0[iq + 1], q1[iq + 2] - q0[iq + 2]);
+                let dp = Vector3::new(
+                    q1[iq] - q0[iq],
+                    q1[iq + 1] - q0[iq + 1],
+                    q1[iq + 2] - q0[iq + 2],
+                );
                 let linear = r0.transpose() * dp;
                 let angular = log3(&(r0.transpose() * r1));
                 out[iv..iv + 3].copy_from_slice(linear.as_slice());

@@ -162,10 +162,13 @@ pub enum SamplingDesign {
     Fixed,
     /// The given caps are upper bounds; they are lowered until the fast modes of the sampled
     /// loop, linearized at the initial state at rest ([`crate::sampled_loop`]), are stable
-    /// with every gain multiplied by `gain_margin`: in stance (feet welded) for every controller, and in
-    /// flight (free-floating) for all but [`WholeBodyKind::AbsoluteCom`] — an absolute CoM
-    /// cannot be held in flight by any gain, so its flight loop is reported, not designed. The damping cap is lowered first (down to
-    /// 1/16 of its bound, by bisection), then the stiffness cap.
+    /// with every gain multiplied by `gain_margin`: in stance (feet welded) for every
+    /// controller, and in flight (free-floating) for all but [`WholeBodyKind::AbsoluteCom`]
+    /// (an absolute CoM cannot be held in flight by any gain, so its flight loop is reported,
+    /// not designed). The damping cap is lowered first (down to 1/16 of its bound, by
+    /// bisection), then the stiffness cap. Standing comes first: if the damping found leaves
+    /// a slow stance mode growing, the smallest damping cap that settles it is used instead
+    /// and the flight margin is not met ([`LoopDesign`] shows it).
     Analyzed { gain_margin: f64 },
 }
 
@@ -208,7 +211,28 @@ fn row_inertias(inertia: &nalgebra::DMatrix<f64>, index: usize) -> Result<Vec<f6
             source: TaskError::SingularTaskInertia,
         });
     }
-    Ok((0..inverse.nrows()).map(|i| 1.0 / inverse[(i, i)]).collect())
+    Ok((0..inverse.nrows())
+        .map(|i| 1.0 / inverse[(i, i)])
+        .collect())
+}
+
+/// Bisection for the smallest `x ∈ [lo, hi]` with `settles(x)`, given `settles(hi)`, to 1/64
+/// of the interval.
+fn smallest_settling(
+    lo: f64,
+    hi: f64,
+    mut settles: impl FnMut(f64) -> Result<bool, ControlError>,
+) -> Result<f64, ControlError> {
+    let (mut lo, mut hi) = (lo, hi);
+    for _ in 0..6 {
+        let mid = 0.5 * (lo + hi);
+        if settles(mid)? {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    Ok(hi)
 }
 
 /// Bisection for the largest `x ∈ [lo, hi]` with `stable(x)`, given `stable(lo)`, to 1/64 of
@@ -518,7 +542,18 @@ impl WholeBodyController {
                     (k_max, d_max)
                 } else if stable(self, k_max, d_min)? {
                     let d = largest_stable(d_min, d_max, |d| stable(self, k_max, d))?;
-                    (k_max, d)
+                    // Standing comes first: where that damping leaves a slow stance mode
+                    // growing (a stiff CoM's circulatory stiffness against too little trunk
+                    // damping), the smallest damping that settles it, flight margin or not.
+                    let settles = |me: &mut Self, d: f64| -> Result<bool, ControlError> {
+                        me.set_caps(k_max, d, 1.0);
+                        Ok(me.loop_spectra(model, &contacts, q)?.1.slow_growth <= 0.0)
+                    };
+                    if settles(self, d)? || !settles(self, d_max)? {
+                        (k_max, d)
+                    } else {
+                        (k_max, smallest_settling(d, d_max, |d| settles(self, d))?)
+                    }
                 } else {
                     let k_min = k_max / 64.0;
                     if !stable(self, k_min, d_min)? {

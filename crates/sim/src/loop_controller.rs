@@ -16,7 +16,9 @@ use nalgebra::{DVector, Vector3};
 use saffron_control::whole_body::{
     LoopDesign, SamplingDesign, WholeBodyConfig, WholeBodyController, WholeBodyKind,
 };
-use saffron_control::{ContactDetector, ControlError, InverseDynamicsController, InverseDynamicsGains};
+use saffron_control::{
+    ContactDetector, ControlError, InverseDynamicsController, InverseDynamicsGains,
+};
 use saffron_multibody::{Data, Model};
 use saffron_qp::QpStatus;
 
@@ -96,7 +98,8 @@ impl LoopController {
         let rest = vec![0.0; model.nv];
         let feet = config.feet.len();
         let detector = || {
-            let threshold = ContactDetector::default_threshold(model.total_mass(), -model.gravity.z);
+            let threshold =
+                ContactDetector::default_threshold(model.total_mass(), -model.gravity.z);
             ContactDetector::new(feet, threshold, DETECTION_DELAY)
         };
         let Some(task_force) = kind.whole_body() else {
@@ -146,7 +149,9 @@ impl LoopController {
         com_offset: [Vector3<f64>; 3],
     ) -> Result<&DVector<f64>, ControlError> {
         match self {
-            LoopController::Planned(controller) => controller.compute(model, data, q, v, com_offset),
+            LoopController::Planned(controller) => {
+                controller.compute(model, data, q, v, com_offset)
+            }
             LoopController::Switching {
                 by_contacts,
                 detector,
@@ -205,7 +210,13 @@ impl LoopController {
     /// Moves the absolute references by the stance foot's displacement `delta` (see
     /// [`WholeBodyController::shift_absolute_references`]); the inverse-dynamics controller
     /// re-anchors on the feet where they are instead.
-    pub fn shift_absolute_references(&mut self, model: &Model, data: &mut Data, q: &[f64], delta: Vector3<f64>) {
+    pub fn shift_absolute_references(
+        &mut self,
+        model: &Model,
+        data: &mut Data,
+        q: &[f64],
+        delta: Vector3<f64>,
+    ) {
         match self {
             LoopController::Planned(c) => c.shift_absolute_references(delta),
             LoopController::Switching { by_contacts, .. } => {

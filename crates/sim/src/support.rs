@@ -76,7 +76,9 @@ fn convex_hull(points: &mut [(f64, f64)], hull: &mut Vec<(f64, f64)>) {
             &mut points.iter().rev()
         };
         for &p in ordered {
-            while hull.len() >= start + 2 && cross(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0 {
+            while hull.len() >= start + 2
+                && cross(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0
+            {
                 hull.pop();
             }
             hull.push(p);

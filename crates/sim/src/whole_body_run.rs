@@ -1,13 +1,13 @@
 //! Running a whole-body scenario: the robot placed with its soles level on the ground, the
 //! whole-body controller in the loop of rapier, one row per step from t = 0.
 
+use crate::loop_controller::{ControllerKind, LoopController};
 use crate::rapier::{
     link_shapes_from_urdf, ContactShape, GroundSpec, LinkShapeOptions, RapierError, RapierOptions,
     RapierSim,
 };
-use crate::support::SupportPolygon;
-use crate::loop_controller::{ControllerKind, LoopController};
 use crate::saff_run::RunError;
+use crate::support::SupportPolygon;
 use crate::whole_body_scenario::WholeBodyScenario;
 use nalgebra::{DVector, Matrix3, UnitQuaternion, Vector3};
 use saffron_control::effort_limits;
@@ -433,8 +433,8 @@ pub fn run_whole_body_with(
     let mut controller = setup.loop_controller(scenario, scenario.controller, &mut data)?;
     mb::forward_kinematics_positions(model, &mut data, setup.q_nominal.as_slice());
     mb::update_frame_placements(model, &mut data);
-    let initial_relative =
-        mb::center_of_mass(model, &mut data, setup.q_nominal.as_slice()) - data.o_m_f[feet[0]].translation;
+    let initial_relative = mb::center_of_mass(model, &mut data, setup.q_nominal.as_slice())
+        - data.o_m_f[feet[0]].translation;
     let foot_bodies: Vec<usize> = feet.iter().filter_map(|&f| model.frames[f].body).collect();
     let actuated = actuated_dofs(model);
     let limits = effort_limits(model);

@@ -37,8 +37,8 @@
 //! joint_offsets = { left_knee = 0.05 }   # rad, added to the posture
 //! ```
 
-use crate::scenario::ScenarioError;
 use crate::loop_controller::ControllerKind;
+use crate::scenario::ScenarioError;
 use saffron_control::whole_body::{SamplingDesign, WholeBodyConfig, WholeBodyGains};
 use saffron_control::ContactConstraints;
 use serde::Deserialize;

@@ -52,6 +52,9 @@ pub struct RobustnessArgs {
     /// Seed of the perturbations.
     #[arg(long, default_value_t = 2026)]
     seed: u64,
+    /// Length of each run, s (default: the scenario's). The criterion reads its last second.
+    #[arg(long)]
+    duration: Option<f64>,
     /// Largest horizontal push, m/s (each axis uniform in ±push).
     #[arg(long, default_value_t = 0.1)]
     push: f64,
@@ -249,6 +252,15 @@ fn plan(args: &RobustnessArgs) -> Result<Plan, String> {
         return Err(format!(
             "--drops × --controllers × --trials: at most {MAX_RUNS} runs, at least one"
         ));
+    }
+    let mut base = base;
+    if let Some(duration) = args.duration {
+        if !duration.is_finite() || duration <= breaks_at + 1.0 || duration > 3600.0 {
+            return Err(format!(
+                "--duration {duration}: longer than the break ({breaks_at} s) plus the judged second, at most 3600 s"
+            ));
+        }
+        base.duration = duration;
     }
     let nominal = setup(&base).map_err(|e| format!("{name}: {e}"))?;
     let model = &nominal.model;

@@ -73,7 +73,7 @@ impl ControllerKind {
 /// A built controller with whatever state its contact handling keeps.
 pub enum LoopController {
     /// Planned contacts, never switched.
-    Planned(WholeBodyController),
+    Planned(Box<WholeBodyController>),
     /// One RCF controller per set of feet in contact (bit `i` of the index: foot `i`).
     Switching {
         by_contacts: Vec<WholeBodyController>,
@@ -112,7 +112,7 @@ impl LoopController {
         };
         let planned = WholeBodyController::new(model, data, config, task_force, q, &rest)?;
         if kind != ControllerKind::RcfSwitching {
-            return Ok(LoopController::Planned(planned));
+            return Ok(LoopController::Planned(Box::new(planned)));
         }
         // Every contact set gets the caps designed for the planned contacts.
         let design = *planned.loop_design();

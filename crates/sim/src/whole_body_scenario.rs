@@ -448,7 +448,7 @@ fn gains(
     }
     match table.gain_margin {
         None => {}
-        Some(m) if m == 0.0 => g.sampling = SamplingDesign::Fixed,
+        Some(0.0) => g.sampling = SamplingDesign::Fixed,
         Some(m) if m.is_finite() && m >= 1.0 => {
             g.sampling = SamplingDesign::Analyzed { gain_margin: m }
         }

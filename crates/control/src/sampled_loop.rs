@@ -4,8 +4,9 @@
 //! The one-step map `x⁺ = Φ(x)`, `x = (q, v)`, is a semi-implicit Euler step of the plant under
 //! the torque the controller computed at `x`: `v⁺ = v + dt v̇(q, v, τ(q, v))`,
 //! `q⁺ = q ⊕ dt v⁺`. Its Jacobian `∂Φ/∂x` is taken by central differences in the tangent space
-//! (`q = q₀ ⊕ δq`), and the loop is stable near `x` when the spectral radius of that Jacobian
-//! is at most one. Two plants:
+//! (`q = q₀ ⊕ δq`); its eigenvalues are summarized as the spectral radius of the *fast* modes
+//! (the ones sampling can destabilize, [`FAST_MODE`]) and the growth rate of the slow ones
+//! ([`LoopSpectrum`]). Two plants:
 //! - [`Plant::Flight`]: free-floating (no contact). A uniform field accelerates every body
 //!   alike and leaves the motion relative to the centre of mass unchanged, so the plant is
 //!   linearized without gravity (the controller keeps its own gravity model);
@@ -158,34 +159,6 @@ fn summarize(matrix: &DMatrix<f64>, dt: f64) -> LoopSpectrum {
             fast_radius: radius_by_squaring(matrix, 16),
             slow_growth: f64::NAN,
         },
-    }
-}
-
-/// Spectral radius of the sampled loop's one-step Jacobian at `(q, v)` (all modes).
-pub fn spectral_radius(
-    model: &Model,
-    plant: &Plant,
-    dt: f64,
-    q: &[f64],
-    v: &[f64],
-    policy: &mut impl Policy,
-) -> Result<f64, ControlError> {
-    let jacobian = one_step_jacobian(model, plant, dt, q, v, policy)?;
-    Ok(radius(&jacobian))
-}
-
-/// The largest eigenvalue modulus of a square matrix: from its real Schur form, or — where
-/// the QR iteration does not converge — as `‖Aⁿ‖^(1/n)` for `n = 2¹⁶` by repeated squaring
-/// (an upper estimate: Jordan blocks of size `k` at the radius add a factor `n^((k−1)/n)`,
-/// 1.0002 for `k = 2`).
-pub fn radius(matrix: &DMatrix<f64>) -> f64 {
-    match nalgebra::linalg::Schur::try_new(matrix.clone(), SCHUR_TOLERANCE, 10_000) {
-        Some(schur) => schur
-            .complex_eigenvalues()
-            .iter()
-            .map(|z| z.norm())
-            .fold(0.0, f64::max),
-        None => radius_by_squaring(matrix, 16),
     }
 }
 

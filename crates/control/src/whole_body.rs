@@ -216,42 +216,43 @@ fn row_inertias(inertia: &nalgebra::DMatrix<f64>, index: usize) -> Result<Vec<f6
         .collect())
 }
 
-/// Bisection for the smallest `x ∈ [lo, hi]` with `settles(x)`, given `settles(hi)`, to 1/64
-/// of the interval.
-fn smallest_settling(
+/// Bisection on `[lo, hi]`, to 1/64 of the interval, for the boundary of a property that
+/// holds at one end and is monotone: returns `(lo', hi')` with the property's value changing
+/// between them (`holds(lo') != holds(hi')` as at the ends).
+fn bisect(
     lo: f64,
     hi: f64,
-    mut settles: impl FnMut(f64) -> Result<bool, ControlError>,
-) -> Result<f64, ControlError> {
+    holds_at_lo: bool,
+    mut holds: impl FnMut(f64) -> Result<bool, ControlError>,
+) -> Result<(f64, f64), ControlError> {
     let (mut lo, mut hi) = (lo, hi);
     for _ in 0..6 {
         let mid = 0.5 * (lo + hi);
-        if settles(mid)? {
-            hi = mid;
-        } else {
+        if holds(mid)? == holds_at_lo {
             lo = mid;
+        } else {
+            hi = mid;
         }
     }
-    Ok(hi)
+    Ok((lo, hi))
 }
 
-/// Bisection for the largest `x ∈ [lo, hi]` with `stable(x)`, given `stable(lo)`, to 1/64 of
-/// the interval (stability assumed monotone in `x`).
+/// The largest `x ∈ [lo, hi]` with `stable(x)`, given `stable(lo)`.
 fn largest_stable(
     lo: f64,
     hi: f64,
-    mut stable: impl FnMut(f64) -> Result<bool, ControlError>,
+    stable: impl FnMut(f64) -> Result<bool, ControlError>,
 ) -> Result<f64, ControlError> {
-    let (mut lo, mut hi) = (lo, hi);
-    for _ in 0..6 {
-        let mid = 0.5 * (lo + hi);
-        if stable(mid)? {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
-    Ok(lo)
+    Ok(bisect(lo, hi, true, stable)?.0)
+}
+
+/// The smallest `x ∈ [lo, hi]` with `settles(x)`, given `settles(hi)` and not `settles(lo)`.
+fn smallest_settling(
+    lo: f64,
+    hi: f64,
+    settles: impl FnMut(f64) -> Result<bool, ControlError>,
+) -> Result<f64, ControlError> {
+    Ok(bisect(lo, hi, false, settles)?.1)
 }
 
 /// One task with its desired gains per row.

@@ -307,3 +307,56 @@ fn absolute_com_foot_is_equations_44_and_45() {
     );
     assert!(close(w, -w_paper), "{w} vs {}", -w_paper);
 }
+
+/// The dynamically consistent feedback (`Feedback::Consistent`, the impedance through the
+/// planned contact's dynamics next to an allocation of the feedforward at rest) is the
+/// paper's RCF law, eq. (57), on SAFF: one joint and one task leave a single right inverse.
+#[test]
+fn consistent_feedback_is_equation_57() {
+    use saffron::control::{Allocation, AllocationSettings, Feedback, TaskForceController};
+    let model = saff();
+    let mut data = Data::new(&model);
+    let foot = saffron::control::saff::FOOT_FRAME;
+    let task = Task::relative_com_to_frame(&model, foot, &[2]).unwrap();
+    let gains = TaskGains::uniform(1, GAINS.stiffness, GAINS.damping);
+    let settings = AllocationSettings {
+        feedback: Feedback::Consistent,
+        consistent_tasks: vec![0],
+        ..AllocationSettings::exact(1)
+    };
+    let contact = Task::frame_position(&model, foot, &[2]).unwrap();
+    let mut controller = TaskForceController::with_settings(
+        &model,
+        vec![(task, gains)],
+        vec![contact],
+        Allocation::ContactEstimate,
+        settings,
+    );
+    let mut rng = StdRng::seed_from_u64(9);
+    for _ in 0..50 {
+        let s = SaffState::random(&mut rng);
+        let (z, zdot, zddot) = (
+            rng.random_range(0.8..1.2),
+            rng.random_range(-0.5..0.5),
+            rng.random_range(-2.0..2.0),
+        );
+        let reference = TaskReference {
+            x: DVector::from_element(1, z),
+            xdot: DVector::from_element(1, zdot),
+            xddot: DVector::from_element(1, zddot),
+        };
+        let tau = controller
+            .compute(&model, &mut data, &s.q, &s.v, &[reference])
+            .unwrap()[0];
+        let (zr, zr_dot) = (s.z_com() - s.z_foot(), s.vz_com() - s.vz_foot());
+        let expected = -paper::rcf(
+            0.0,
+            -zddot,
+            -(z - zr),
+            -(zdot - zr_dot),
+            GAINS.stiffness,
+            GAINS.damping,
+        );
+        assert!(close(tau, expected), "{tau} vs paper {expected}");
+    }
+}

@@ -81,6 +81,8 @@ fn task_velocities_and_biases_are_the_derivatives_along_the_motion() {
             Task::frame_position(&model, far, &xyz).unwrap(),
             Task::relative_com_to_frame(&model, near, &xyz).unwrap(),
             Task::relative_com_to_frame(&model, far, &[2, 0]).unwrap(),
+            Task::relative_com_in_frame(&model, near, &xyz).unwrap(),
+            Task::relative_com_in_frame(&model, far, &[1, 2]).unwrap(),
             Task::relative_frame_position(&model, far, near, &xyz).unwrap(),
             Task::relative_orientation(&model, far, near).unwrap(),
         ];
@@ -98,7 +100,7 @@ fn task_velocities_and_biases_are_the_derivatives_along_the_motion() {
             }
         }
     }
-    assert_eq!(checked, FIXTURE_ROBOTS.len() * 3 * 6);
+    assert_eq!(checked, FIXTURE_ROBOTS.len() * 3 * 8);
 }
 
 /// On a free-floating robot the relative tasks do not see where the base is: no base linear
@@ -121,6 +123,7 @@ fn relative_tasks_do_not_see_where_the_base_is() {
             Task::relative_com_to_frame(&model, far, &xyz).unwrap(),
             Task::relative_frame_position(&model, far, near, &xyz).unwrap(),
             Task::relative_orientation(&model, far, near).unwrap(),
+            Task::relative_com_in_frame(&model, far, &xyz).unwrap(),
         ];
         for _ in 0..3 {
             let q = mb::random_configuration(&model, &mut rng);
@@ -152,14 +155,18 @@ fn relative_tasks_do_not_see_where_the_base_is() {
                 );
                 let angular = state.jacobian.columns(3, 3).clone_owned();
                 let [x_turned, _, _] = evaluate(&model, task, &turned, &v);
-                if let TaskKind::RelativeOrientation { .. } = task.kind {
+                if let TaskKind::RelativeOrientation { .. } | TaskKind::RelativeComInFrame { .. } =
+                    task.kind
+                {
                     assert!(
                         (&x - &x_turned).norm() < 1e-12,
-                        "{robot}: orientation turned"
+                        "{robot}, {:?}: turned",
+                        task.kind
                     );
                     assert!(
                         angular.amax() < 1e-12,
-                        "{robot}: orientation base angular columns"
+                        "{robot}, {:?}: base angular columns",
+                        task.kind
                     );
                 } else {
                     let d = Vector3::from_column_slice(x.as_slice());

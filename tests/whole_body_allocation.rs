@@ -56,6 +56,8 @@ fn controller(model: &Model) -> TaskForceController {
         torque_limits: Some(effort_limits(model)),
         contact: Some(CONTACT),
         feedback: Feedback::TaskForce,
+        consistent_tasks: Vec::new(),
+        max_flight_gain: f64::INFINITY,
     };
     let contacts = vec![Task::contact_frames(model, &SOLES).unwrap()];
     TaskForceController::with_settings(

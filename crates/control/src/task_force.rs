@@ -19,6 +19,7 @@
 //! torques `Sᵀ`-part of `Jᵀ (D x̃̇ + K x̃)` next to an estimated gravity allocation (what whole-body
 //! RCF on an articulated robot needs; see [`Feedback::Passive`]).
 
+use crate::consistent_feedback::ConsistentFeedback;
 use nalgebra::{DMatrix, DVector};
 use saffron_multibody::{Data, JointKind, Model};
 use saffron_qp::{Allocator, QpData, QpSettings, QpShape, QpStatus};
@@ -75,6 +76,12 @@ pub enum Feedback {
     /// bounded torque in flight, whose effect is the paper's offset `m₂ g / k_R` of eq. 64).
     /// The QP constrains its own share; the sum is clipped to the torque limits.
     Passive,
+    /// As [`Feedback::Passive`], but the tasks listed in
+    /// [`AllocationSettings::consistent_tasks`] get their impedance through the planned
+    /// contacts' dynamics, `S J_pᵀ Φ_s⁻¹ Λ_p⁻¹ (D x̃̇ + K x̃)`: exact task error dynamics
+    /// (eq. 18) while the contacts hold, eq. (57) on SAFF, and a positive gain in flight for
+    /// coordinates of the joints alone ([`crate::consistent_feedback`]).
+    Consistent,
 }
 
 #[derive(Debug, Error, PartialEq)]
@@ -101,6 +108,8 @@ pub enum ControlError {
     },
     #[error("the active contacts are not independent (J_c M⁻¹ J_cᵀ is singular)")]
     SingularContacts,
+    #[error("the tasks of the consistent feedback are not controllable with the planned contacts held (Φ_s is singular)")]
+    SingularStanceTasks,
 }
 
 /// A cycle's state and references must be finite: the allocation would answer NaN with its
@@ -170,6 +179,8 @@ pub struct TaskForceController {
     feedback_k: Vec<DVector<f64>>,
     generalized: DVector<f64>,
     zero_velocity: Vec<f64>,
+    /// [`Feedback::Consistent`]: the chosen tasks and their buffers.
+    consistent: ConsistentFeedback,
     timings: CycleTimings,
 }
 
@@ -190,6 +201,12 @@ pub struct AllocationSettings {
     pub contact: Option<ContactConstraints>,
     /// How the task impedance reaches the joints.
     pub feedback: Feedback,
+    /// The tasks (indices) whose impedance [`Feedback::Consistent`] applies through the
+    /// planned contacts' dynamics; ignored by the other feedbacks.
+    pub consistent_tasks: Vec<usize>,
+    /// The bound `G_max` on the consistent feedback's flight gain (infinite: the unblended
+    /// law; see [`crate::consistent_feedback`]).
+    pub max_flight_gain: f64,
 }
 
 impl AllocationSettings {
@@ -200,6 +217,8 @@ impl AllocationSettings {
             torque_limits: None,
             contact: None,
             feedback: Feedback::TaskForce,
+            consistent_tasks: Vec::new(),
+            max_flight_gain: f64::INFINITY,
         }
     }
 }
@@ -286,7 +305,20 @@ impl TaskForceController {
                 qp_data.lower[i] = -limits[i];
             }
         }
+        let consistent_tasks: &[usize] = if settings.feedback == Feedback::Consistent {
+            &settings.consistent_tasks
+        } else {
+            &[]
+        };
+        let consistent = ConsistentFeedback::new(
+            model,
+            consistent_tasks,
+            &tasks_dims,
+            nc,
+            settings.max_flight_gain,
+        );
         TaskForceController {
+            consistent,
             desired_k: tasks.iter().map(|(t, _)| DVector::zeros(t.dim())).collect(),
             tasks,
             contacts,
@@ -363,7 +395,7 @@ impl TaskForceController {
             });
         }
         check_finite_inputs(q, v, references)?;
-        let passive = self.settings.feedback == Feedback::Passive;
+        let passive = self.settings.feedback != Feedback::TaskForce;
         // Passive feedback: the allocation sees the robot at rest (gravity only).
         let dynamics_velocity = if passive { &self.zero_velocity[..] } else { v };
         let start = Instant::now();
@@ -392,15 +424,30 @@ impl TaskForceController {
                 feedforward_task_force(state, &references[index], desired);
                 let feedback = &mut self.feedback_k[index];
                 feedback_task_force(state, gains, &references[index], feedback);
-                state.jacobian.tr_mul_to(feedback, &mut self.generalized);
-                for (i, &dof) in self.actuated.iter().enumerate() {
-                    self.feedback_torque[i] += self.generalized[dof];
+                if !self.consistent.applies_to(index) {
+                    state.jacobian.tr_mul_to(feedback, &mut self.generalized);
+                    for (i, &dof) in self.actuated.iter().enumerate() {
+                        self.feedback_torque[i] += self.generalized[dof];
+                    }
                 }
             } else {
                 desired_task_force(state, gains, &references[index], desired);
             }
             self.desired.rows_mut(row0, task.dim()).copy_from(desired);
             row0 += task.dim();
+        }
+        if passive {
+            self.consistent
+                .add_torque(
+                    model,
+                    data,
+                    &self.task_states,
+                    &self.contact_states,
+                    &self.feedback_k,
+                    &self.actuated,
+                    &mut self.feedback_torque,
+                )
+                .map_err(|_| ControlError::SingularStanceTasks)?;
         }
         self.assemble_allocation();
         if self.qp.shape().cones > 0 {

@@ -99,6 +99,16 @@ pub struct WholeBodyGains {
     pub stiffness_cap: f64,
     /// How the caps' level is chosen.
     pub sampling: SamplingDesign,
+    /// How the impedance reaches the joints: [`Feedback::Passive`], or
+    /// [`Feedback::Consistent`] for the CoM and trunk tasks of RCF, whose CoM is then kept in
+    /// the stance sole's axes (a function of the joints alone, as the consistent law needs
+    /// for a positive flight gain; the CoM offset of [`WholeBodyController::compute`] is then
+    /// in those axes). The other tasks stay passive: the planned contacts fix the feet
+    /// relative to each other, and the posture is the redundancy.
+    pub feedback: Feedback,
+    /// The bound `G_max` on the consistent feedback's flight gain
+    /// ([`crate::consistent_feedback`]).
+    pub max_flight_gain: f64,
 }
 
 impl Default for WholeBodyGains {
@@ -116,6 +126,8 @@ impl Default for WholeBodyGains {
             damping_cap: 1.0,
             stiffness_cap: 0.6,
             sampling: SamplingDesign::Analyzed { gain_margin: 1.5 },
+            feedback: Feedback::Passive,
+            max_flight_gain: 10.0,
         }
     }
 }
@@ -319,7 +331,13 @@ fn plan(
     let mut tasks = Vec::new();
     match kind {
         WholeBodyKind::Rcf | WholeBodyKind::JointImpedance => {
-            let com = Task::relative_com_to_frame(model, stance, &xyz)?;
+            // The consistent feedback needs coordinates of the joints alone: the CoM in the
+            // stance sole's axes (world axes turn with the whole robot).
+            let com = if kind == WholeBodyKind::Rcf && g.feedback == Feedback::Consistent {
+                Task::relative_com_in_frame(model, stance, &xyz)?
+            } else {
+                Task::relative_com_to_frame(model, stance, &xyz)?
+            };
             tasks.push(planned(com, g.com_stiffness, &com_damping(g), 1.0));
             for foot in &config.feet[1..] {
                 let position = Task::relative_frame_position(model, foot, stance, &xyz)?;
@@ -420,7 +438,9 @@ impl WholeBodyController {
             regularization: 1e-6,
             torque_limits: Some(effort_limits(model)),
             contact: Some(config.contact),
-            feedback: Feedback::Passive,
+            feedback: config.gains.feedback,
+            consistent_tasks: vec![0, plans.len() - 2],
+            max_flight_gain: config.gains.max_flight_gain,
         };
         let mut controller = TaskForceController::with_settings(
             model,
@@ -435,11 +455,20 @@ impl WholeBodyController {
             .collect();
         controller.compute(model, data, q, v, &zero)?;
         let states = controller.task_states().to_vec();
-        let row_inertia = states
+        let mut row_inertia = states
             .iter()
             .enumerate()
             .map(|(index, state)| row_inertias(&state.inertia, index))
             .collect::<Result<Vec<_>, _>>()?;
+        if config.gains.feedback == Feedback::Consistent {
+            // In flight the consistent law's rows act as if up to G_max times lighter.
+            let consistent = [0, row_inertia.len() - 2];
+            for &k in &consistent {
+                for lambda in &mut row_inertia[k] {
+                    *lambda /= config.gains.max_flight_gain.max(1.0);
+                }
+            }
+        }
         let initial: Vec<DVector<f64>> = states.iter().map(|s| s.x.clone()).collect();
         let references = initial
             .iter()

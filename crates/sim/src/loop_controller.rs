@@ -3,6 +3,7 @@
 //! | kind | what it is | contact handling |
 //! |---|---|---|
 //! | `rcf` | relative CoM-to-foot whole-body control ([`WholeBodyKind::Rcf`]) | the planned contacts' estimate, never switched |
+//! | `rcf-consistent` | the same RCF tasks, the CoM and trunk impedance through the planned contacts' dynamics ([`Feedback::Consistent`]) | the planned contacts' estimate, never switched |
 //! | `rcf-switching` | the same RCF tasks | the estimate over the feet a force-threshold detector finds in contact, switched |
 //! | `inverse-dynamics` | a TSID-style acceleration QP ([`InverseDynamicsController`]) | detected contacts removed and added, references re-anchored at touchdown |
 //! | `joint-impedance` | gravity compensation + joint PD ([`WholeBodyKind::JointImpedance`]) | the planned contacts' estimate (gravity only) |
@@ -17,7 +18,7 @@ use saffron_control::whole_body::{
     LoopDesign, SamplingDesign, WholeBodyConfig, WholeBodyController, WholeBodyKind,
 };
 use saffron_control::{
-    ContactDetector, ControlError, InverseDynamicsController, InverseDynamicsGains,
+    ContactDetector, ControlError, Feedback, InverseDynamicsController, InverseDynamicsGains,
 };
 use saffron_multibody::{Data, Model};
 use saffron_qp::QpStatus;
@@ -29,6 +30,7 @@ pub const DETECTION_DELAY: f64 = 0.010;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum ControllerKind {
     Rcf,
+    RcfConsistent,
     RcfSwitching,
     InverseDynamics,
     JointImpedance,
@@ -37,8 +39,9 @@ pub enum ControllerKind {
 
 impl ControllerKind {
     /// Every kind, in the order tables list them.
-    pub const ALL: [ControllerKind; 5] = [
+    pub const ALL: [ControllerKind; 6] = [
         ControllerKind::Rcf,
+        ControllerKind::RcfConsistent,
         ControllerKind::RcfSwitching,
         ControllerKind::InverseDynamics,
         ControllerKind::JointImpedance,
@@ -52,6 +55,7 @@ impl ControllerKind {
     pub fn name(self) -> &'static str {
         match self {
             ControllerKind::Rcf => "rcf",
+            ControllerKind::RcfConsistent => "rcf-consistent",
             ControllerKind::RcfSwitching => "rcf-switching",
             ControllerKind::InverseDynamics => "inverse-dynamics",
             ControllerKind::JointImpedance => "joint-impedance",
@@ -62,7 +66,9 @@ impl ControllerKind {
     /// The task-force whole-body controller this kind runs (the switching one's included).
     pub fn whole_body(self) -> Option<WholeBodyKind> {
         match self {
-            ControllerKind::Rcf | ControllerKind::RcfSwitching => Some(WholeBodyKind::Rcf),
+            ControllerKind::Rcf | ControllerKind::RcfConsistent | ControllerKind::RcfSwitching => {
+                Some(WholeBodyKind::Rcf)
+            }
             ControllerKind::JointImpedance => Some(WholeBodyKind::JointImpedance),
             ControllerKind::AbsoluteCom => Some(WholeBodyKind::AbsoluteCom),
             ControllerKind::InverseDynamics => None,
@@ -110,6 +116,11 @@ impl LoopController {
                 detector: detector(),
             });
         };
+        let mut config = config.clone();
+        if kind == ControllerKind::RcfConsistent {
+            config.gains.feedback = Feedback::Consistent;
+        }
+        let config = &config;
         let planned = WholeBodyController::new(model, data, config, task_force, q, &rest)?;
         if kind != ControllerKind::RcfSwitching {
             return Ok(LoopController::Planned(Box::new(planned)));

@@ -26,6 +26,9 @@
 //! stiffness_cap = 0.6                    # K ≤ λ (stiffness_cap/dt)² per task row
 //! gain_margin = 1.5                      # caps lowered until the sampled loop is stable with
 //!                                        # every gain × 1.5 (0: the caps as given)
+//! feedback = "passive"                   # or "consistent": CoM and trunk impedance through
+//!                                        # the planned contacts' dynamics
+//! max_flight_gain = 10.0                 # the consistent law's flight gain bound (≥ 1)
 //! [reference]
 //! com_sine = { axis = "y", amplitude = 0.03, frequency = 0.5 }
 //! [ground]
@@ -40,7 +43,7 @@
 use crate::loop_controller::ControllerKind;
 use crate::scenario::ScenarioError;
 use saffron_control::whole_body::{SamplingDesign, WholeBodyConfig, WholeBodyGains};
-use saffron_control::ContactConstraints;
+use saffron_control::{ContactConstraints, Feedback};
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -121,6 +124,8 @@ struct ControllerTable {
     stiffness_cap: Option<f64>,
     gain_margin: Option<f64>,
     posture_weight: Option<f64>,
+    feedback: Option<String>,
+    max_flight_gain: Option<f64>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -445,6 +450,23 @@ fn gains(
         if let Some(v) = value {
             *slot = positive(&format!("[controller] {key}"), v)?;
         }
+    }
+    match table.feedback.as_deref() {
+        None | Some("passive") => g.feedback = Feedback::Passive,
+        Some("consistent") => g.feedback = Feedback::Consistent,
+        Some(other) => {
+            return Err(err(format!(
+                "[controller] feedback = \"{other}\" is not one of passive, consistent"
+            )))
+        }
+    }
+    if let Some(bound) = table.max_flight_gain {
+        if !(bound >= 1.0) {
+            return Err(err(format!(
+                "[controller] max_flight_gain = {bound} must be a bound ≥ 1"
+            )));
+        }
+        g.max_flight_gain = bound;
     }
     match table.gain_margin {
         None => {}

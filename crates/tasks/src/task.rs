@@ -16,6 +16,10 @@ pub enum TaskKind {
     /// Relative CoM-to-frame position `x_R = p_com − p_frame` (Sec. IV-C, eq. 27), world
     /// axes: independent of where the floating base is, not of how the whole robot is turned.
     RelativeComToFrame { frame: usize },
+    /// Relative CoM-to-frame position in the frame's own axes, `x = R_fᵀ (p_com − p_frame)`
+    /// (the kept `axes` are the frame's): a function of the joints alone, like a relative
+    /// orientation — moving or turning the whole robot leaves `x` and `ẋ` unchanged.
+    RelativeComInFrame { frame: usize },
     /// Relative frame-to-frame position `x = p_frame − p_base` (e.g. one foot relative to the
     /// other): like the relative CoM task, gravity-free on a free-floating robot.
     RelativeFramePosition { frame: usize, base: usize },
@@ -99,6 +103,20 @@ impl Task {
     ) -> Result<Task, TaskError> {
         Task::cartesian(
             TaskKind::RelativeComToFrame {
+                frame: Task::frame(model, frame)?,
+            },
+            axes,
+        )
+    }
+
+    /// Relative CoM-to-frame task in the frame's axes ([`TaskKind::RelativeComInFrame`]).
+    pub fn relative_com_in_frame(
+        model: &Model,
+        frame: &str,
+        axes: &[usize],
+    ) -> Result<Task, TaskError> {
+        Task::cartesian(
+            TaskKind::RelativeComInFrame {
                 frame: Task::frame(model, frame)?,
             },
             axes,
@@ -260,6 +278,9 @@ impl Task {
                 add_com(self, data, state, 1.0);
                 add_frame(self, model, data, *frame, state, -1.0);
             }
+            TaskKind::RelativeComInFrame { frame } => {
+                relative_com_in_frame(&self.axes, (model, data), v, *frame, state);
+            }
             TaskKind::RelativeFramePosition { frame, base } => {
                 add_frame(self, model, data, *frame, state, 1.0);
                 add_frame(self, model, data, *base, state, -1.0);
@@ -388,6 +409,52 @@ fn relative_orientation(
         let mut column = state.jacobian.fixed_view_mut::<3, 1>(0, c);
         let world: Vector3<f64> = column.clone_owned();
         column.copy_from(&(rotation_t * world));
+    }
+}
+
+/// `x = R_fᵀ d` with `d = p_com − p_f`: `ẋ = R_fᵀ (ḋ − ω × d)`, so
+/// `J = R_fᵀ (J_com − J_v,f + [d]× J_ω,f)` and
+/// `J̇ v = R_fᵀ (a_com − a_f − α_f × d − 2 ω × ḋ + ω × (ω × d))` (bias accelerations `a`, `α`),
+/// kept rows `axes` of the frame's axes.
+fn relative_com_in_frame(
+    axes: &[usize],
+    (model, data): (&Model, &Data),
+    v: &[f64],
+    frame: usize,
+    state: &mut TaskState,
+) {
+    mb::frame_jacobian(model, data, frame, &mut state.frame_jacobian);
+    let placement = &data.o_m_f[frame];
+    let rotation_t = placement.rotation.transpose();
+    let d = data.com - placement.translation;
+    let skew_d = mb::spatial::skew(&d);
+    let twist = mb::frame_velocity(model, data, frame);
+    let bias = mb::frame_bias_acceleration(model, data, frame);
+    let (velocity, omega) = (Vector3::new(twist[0], twist[1], twist[2]), angular(&twist));
+    let mut com_velocity = Vector3::zeros();
+    for (c, &vc) in v.iter().enumerate() {
+        com_velocity += data.com_jacobian.column(c) * vc;
+    }
+    let d_dot = com_velocity - velocity;
+    let linear_bias = Vector3::new(bias[0], bias[1], bias[2]);
+    let relative_bias = data.com_bias_acceleration
+        - linear_bias
+        - angular(&bias).cross(&d)
+        - 2.0 * omega.cross(&d_dot)
+        + omega.cross(&omega.cross(&d));
+    let x = rotation_t * d;
+    let b = rotation_t * relative_bias;
+    for (r, &axis) in axes.iter().enumerate() {
+        state.x[r] = x[axis];
+        state.bias[r] = b[axis];
+    }
+    for c in 0..model.nv {
+        let linear = data.com_jacobian.column(c) - state.frame_jacobian.fixed_view::<3, 1>(0, c);
+        let angular = state.frame_jacobian.fixed_view::<3, 1>(3, c);
+        let local = rotation_t * (linear + skew_d * angular);
+        for (r, &axis) in axes.iter().enumerate() {
+            state.jacobian[(r, c)] = local[axis];
+        }
     }
 }
 

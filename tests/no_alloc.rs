@@ -12,6 +12,7 @@ use rand::rngs::StdRng;
 use rand::SeedableRng;
 use saffron::control::saff::{RelativeReference, SaffController, SaffControllerKind, SaffGains};
 use saffron::control::whole_body::WholeBodyKind;
+use saffron::control::Feedback;
 use saffron::multibody::{self as mb, load_urdf, Data, Root};
 use saffron::sim::whole_body_run;
 use saffron::sim::whole_body_scenario::WholeBodyScenario;
@@ -127,8 +128,16 @@ fn algorithms_and_control_cycles_allocate_nothing() {
         );
     }
 
-    // Whole-body RCF on the biped standing (closed-form allocation path): no allocation.
-    let scenario = WholeBodyScenario::load(&repo_path("scenarios/biped_fall.toml")).unwrap();
+    // Whole-body RCF on the biped standing (closed-form allocation path), with the passive
+    // and the consistent feedback: no allocation.
+    for feedback in [Feedback::Passive, Feedback::Consistent] {
+        whole_body_cycles_allocate_nothing(feedback);
+    }
+}
+
+fn whole_body_cycles_allocate_nothing(feedback: Feedback) {
+    let mut scenario = WholeBodyScenario::load(&repo_path("scenarios/biped_fall.toml")).unwrap();
+    scenario.gains.feedback = feedback;
     let setup = whole_body_run::setup(&scenario).unwrap();
     let biped = &setup.model;
     let mut data = Data::new(biped);
@@ -151,5 +160,8 @@ fn algorithms_and_control_cycles_allocate_nothing() {
         *controller.controller.status(),
         saffron::qp::QpStatus::Unconstrained
     );
-    assert_eq!(n, 0, "100 whole-body RCF cycles allocated {n} times");
+    assert_eq!(
+        n, 0,
+        "100 whole-body RCF cycles ({feedback:?}) allocated {n} times"
+    );
 }

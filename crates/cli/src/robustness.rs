@@ -38,8 +38,8 @@ pub struct RobustnessArgs {
         default_value = "0,0.2,0.4,0.6,0.8,1.0,1.2"
     )]
     drops: Vec<f64>,
-    /// Controllers to compare: rcf, rcf-switching, inverse-dynamics, joint-impedance,
-    /// absolute-com.
+    /// Controllers to compare: rcf, rcf-consistent, rcf-switching, inverse-dynamics,
+    /// joint-impedance, absolute-com.
     #[arg(
         long,
         value_delimiter = ',',

@@ -6,6 +6,7 @@
 mod common;
 
 use common::repo_path;
+use saffron::control::whole_body::WholeBodyKind;
 use saffron::sim::loop_controller::ControllerKind;
 use saffron::sim::whole_body_run::{run_whole_body, WholeBodyRun};
 use saffron::sim::whole_body_scenario::WholeBodyScenario;
@@ -231,4 +232,36 @@ fn every_controller_kind_stands_on_firm_ground() {
         );
         assert!(tilt < 5.0, "{}: tilt {tilt}°", kind.name());
     }
+}
+
+/// `[robot] locked_joints` welds joints when the scenario's URDF is loaded (the G1's 14 hand
+/// joints: nv 49 → 35) and the controller runs on the reduced model; a pattern that matches no
+/// joint is one error line naming the file and the pattern.
+#[test]
+fn scenario_locked_joints_weld_at_load() {
+    let path = repo_path("scenarios/g1_fall.toml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let with_locks = |patterns: &str| {
+        let text = text.replacen(
+            "trunk = \"pelvis\"",
+            &format!("trunk = \"pelvis\"\nlocked_joints = {patterns}"),
+            1,
+        );
+        WholeBodyScenario::parse(&text, &path).unwrap()
+    };
+    let scenario = with_locks("[\"*_hand_*\"]");
+    let setup = saffron::sim::whole_body_run::setup(&scenario).unwrap();
+    assert_eq!(setup.model.nv, 35);
+    let mut data = saffron::multibody::Data::new(&setup.model);
+    setup
+        .controller(&scenario, WholeBodyKind::Rcf, &mut data)
+        .unwrap_or_else(|e| panic!("{e}"));
+    let error = saffron::sim::whole_body_run::setup(&with_locks("[\"*_tail_*\"]"))
+        .err()
+        .expect("a pattern matching nothing is refused")
+        .to_string();
+    assert!(
+        error.contains("*_tail_*") && error.contains("g1_29dof_with_hand"),
+        "{error}"
+    );
 }

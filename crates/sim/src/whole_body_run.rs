@@ -15,7 +15,9 @@ use saffron_control::task_force::actuated_dofs;
 use saffron_control::whole_body::{
     LoopDesign, WholeBodyConfig, WholeBodyController, WholeBodyKind,
 };
-use saffron_multibody::{self as mb, load_urdf, Data, Model, Root};
+use saffron_multibody::{
+    self as mb, load_urdf_with, print_warnings, Data, LoadOptions, Model, Root,
+};
 use saffron_qp::QpStatus;
 use std::collections::BTreeMap;
 use std::f64::consts::TAU;
@@ -288,7 +290,14 @@ fn joint_index(model: &Model, name: &str) -> Option<usize> {
 
 pub fn setup(scenario: &WholeBodyScenario) -> Result<Setup, RunError> {
     let path = &scenario.model;
-    let mut model = load_urdf(path, Root::FreeFlyer).map_err(|e| RunError::Model(e.to_string()))?;
+    let options = LoadOptions {
+        locked_joints: scenario.locked_joints.clone(),
+        locked_angles: scenario.locked_angles.clone(),
+        ..LoadOptions::new(Root::FreeFlyer)
+    };
+    let (mut model, warnings) =
+        load_urdf_with(path, &options).map_err(|e| RunError::Model(e.to_string()))?;
+    print_warnings(&warnings);
     let name = path.display();
     let named_feet: Vec<usize> = scenario
         .feet

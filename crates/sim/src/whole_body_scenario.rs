@@ -16,6 +16,8 @@
 //! friction = 0.8
 //! trunk = "pelvis"                       # default: the root link
 //! package_path = ["../meshes"]           # package:// roots (relative to this file), then ROS_PACKAGE_PATH
+//! locked_joints = ["*_finger_*"]         # joints welded at load (names or * ? patterns)
+//! [robot.locked_angles]                  # the angle each locked joint is welded at (default 0)
 //! [robot.initial_posture]                # joint name (or name without "_joint") = angle
 //! left_knee = 0.6
 //! [controller]
@@ -93,6 +95,10 @@ struct RobotTable {
     package_path: Vec<String>,
     #[serde(default)]
     initial_posture: BTreeMap<String, f64>,
+    #[serde(default)]
+    locked_joints: Vec<String>,
+    #[serde(default)]
+    locked_angles: BTreeMap<String, f64>,
 }
 
 fn default_friction() -> f64 {
@@ -215,6 +221,10 @@ pub struct WholeBodyScenario {
     pub package_path: Vec<PathBuf>,
     /// Joint name (as written in the file) → angle, rad.
     pub initial_posture: BTreeMap<String, f64>,
+    /// Joints welded when the URDF is loaded (names or `*`/`?` patterns), and the angles
+    /// they are welded at (0 for those not listed).
+    pub locked_joints: Vec<String>,
+    pub locked_angles: BTreeMap<String, f64>,
     pub controller: ControllerKind,
     pub gains: WholeBodyGains,
     pub com_sine: Option<ComSine>,
@@ -315,6 +325,7 @@ impl WholeBodyScenario {
             Ok(())
         };
         finite_map("robot.initial_posture", &file.robot.initial_posture)?;
+        finite_map("robot.locked_angles", &file.robot.locked_angles)?;
         let controller = ControllerKind::parse(&file.controller.kind).ok_or_else(|| {
             let kinds: Vec<String> = ControllerKind::ALL
                 .iter()
@@ -383,6 +394,8 @@ impl WholeBodyScenario {
                 .map(|p| directory.join(p))
                 .collect(),
             initial_posture: file.robot.initial_posture,
+            locked_joints: file.robot.locked_joints,
+            locked_angles: file.robot.locked_angles,
             controller,
             gains,
             com_sine,

@@ -265,3 +265,40 @@ fn scenario_locked_joints_weld_at_load() {
         "{error}"
     );
 }
+
+/// A joint that moves no mass (a massless finger) makes the posture's task inertia singular:
+/// building the controller fails with an error naming that joint, not a task index.
+#[test]
+fn massless_joints_are_named() {
+    let dir = std::env::temp_dir().join(format!("saffron-massless-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let urdf = std::fs::read_to_string(repo_path("models/biped.urdf"))
+        .unwrap()
+        .replace(
+            "</robot>",
+            r#"  <joint name="left_finger_joint" type="revolute">
+    <parent link="left_hand"/>
+    <child link="left_finger"/>
+    <axis xyz="0 1 0"/>
+    <limit lower="-1" upper="1" effort="5" velocity="5"/>
+  </joint>
+  <link name="left_finger"/>
+</robot>"#,
+        );
+    std::fs::write(dir.join("biped.urdf"), urdf).unwrap();
+    let path = repo_path("scenarios/biped_fall.toml");
+    let text = std::fs::read_to_string(&path).unwrap().replace(
+        "../models/biped.urdf",
+        &dir.join("biped.urdf").display().to_string(),
+    );
+    let scenario = WholeBodyScenario::parse(&text, &path).unwrap();
+    let setup = saffron::sim::whole_body_run::setup(&scenario).unwrap();
+    let mut data = saffron::multibody::Data::new(&setup.model);
+    let error = setup
+        .controller(&scenario, WholeBodyKind::Rcf, &mut data)
+        .err()
+        .expect("a massless joint makes the posture singular")
+        .to_string();
+    std::fs::remove_dir_all(&dir).ok();
+    assert!(error.contains("left_finger_joint"), "{error}");
+}

@@ -110,6 +110,8 @@ pub enum ControlError {
     SingularContacts,
     #[error("the tasks of the consistent feedback are not controllable with the planned contacts held (Φ_s is singular)")]
     SingularStanceTasks,
+    #[error("joints that move no mass make the task inertia singular: {}; lock them (a scenario's [robot] locked_joints)", joints.join(", "))]
+    MasslessJoints { joints: Vec<String> },
 }
 
 /// A cycle's state and references must be finite: the allocation would answer NaN with its

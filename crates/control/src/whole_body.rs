@@ -214,6 +214,34 @@ fn joint_impedance_gains(plans: &mut [Planned], states: &[TaskState], actuated: 
     }
 }
 
+/// A singular task inertia on a robot with joints that move no mass (massless finger links):
+/// the error names those joints. Other errors pass through.
+fn name_massless_joints(model: &Model, data: &Data, error: ControlError) -> ControlError {
+    let (ControlError::Task {
+        source: TaskError::SingularTaskInertia,
+        ..
+    }
+    | ControlError::Contact {
+        source: TaskError::SingularTaskInertia,
+        ..
+    }) = error
+    else {
+        return error;
+    };
+    let m = &data.mass_matrix;
+    let largest = (0..model.nv).map(|k| m[(k, k)]).fold(0.0, f64::max);
+    let joints: Vec<String> = actuated_dofs(model)
+        .into_iter()
+        .filter(|&k| m[(k, k)] <= 1e-9 * largest)
+        .map(|k| model.joints[model.dof_joint[k]].name.clone())
+        .collect();
+    if joints.is_empty() {
+        error
+    } else {
+        ControlError::MasslessJoints { joints }
+    }
+}
+
 /// Diagonal task inertias `λ_i = 1/(Λ⁻¹)_ii` of one task.
 fn row_inertias(inertia: &nalgebra::DMatrix<f64>, index: usize) -> Result<Vec<f64>, ControlError> {
     let mut inverse = inertia.clone();
@@ -453,7 +481,9 @@ impl WholeBodyController {
             .iter()
             .map(|p| TaskReference::constant(DVector::zeros(p.task.dim())))
             .collect();
-        controller.compute(model, data, q, v, &zero)?;
+        controller
+            .compute(model, data, q, v, &zero)
+            .map_err(|e| name_massless_joints(model, data, e))?;
         let states = controller.task_states().to_vec();
         let mut row_inertia = states
             .iter()

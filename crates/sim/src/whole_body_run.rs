@@ -3,8 +3,8 @@
 
 use crate::loop_controller::{ControllerKind, LoopController};
 use crate::rapier::{
-    link_shapes_from_urdf, ContactShape, GroundSpec, LinkShapeOptions, RapierError, RapierOptions,
-    RapierSim,
+    link_shapes_from_urdf, BodyContact, ContactShape, GroundSpec, LinkShapeOptions, RapierError,
+    RapierOptions, RapierSim,
 };
 use crate::saff_run::RunError;
 use crate::support::SupportPolygon;
@@ -427,6 +427,25 @@ pub fn run_whole_body_with(
     setup: &Setup,
     mut visit: impl FnMut(f64, &DVector<f64>, &DVector<f64>),
 ) -> Result<WholeBodyRun, RunError> {
+    run_whole_body_observed(scenario, setup, |step| visit(step.t, step.q, step.v))
+}
+
+/// What [`run_whole_body_observed`] shows of one step, before the controller acts on it.
+pub struct StepView<'a> {
+    pub t: f64,
+    pub q: &'a DVector<f64>,
+    pub v: &'a DVector<f64>,
+    /// The ground's forces on the contact bodies over the step that led to this state.
+    pub contacts: &'a [BodyContact],
+}
+
+/// [`run_whole_body_with`], handing every step's state and ground contacts to `observe` (e.g.
+/// to record the motion for a replay).
+pub fn run_whole_body_observed(
+    scenario: &WholeBodyScenario,
+    setup: &Setup,
+    mut observe: impl FnMut(&StepView),
+) -> Result<WholeBodyRun, RunError> {
     let (model, feet) = (&setup.model, &setup.feet);
     let mut sim = setup.simulator(scenario)?;
     let mut data = Data::new(model);
@@ -452,7 +471,8 @@ pub fn run_whole_body_with(
     for _ in 0..=steps {
         let t = sim.time();
         let (q, v) = sim.state();
-        visit(t, q, v);
+        let contacts = sim.contacts();
+        observe(&StepView { t, q, v, contacts });
         let offset = com_offset(scenario, t);
         for (force, &body) in foot_forces.iter_mut().zip(&foot_bodies) {
             *force = sim

@@ -18,7 +18,7 @@
 
 use super::convert::{to_glam, to_na};
 use super::meshes::{read_mesh_vertices, resolve_mesh_path, ros_package_path, MeshError};
-use super::shapes::{parse_urdf, urdf_collisions, MeshRef, MeshShape};
+use super::shapes::{parse_urdf, urdf_collisions, urdf_elements, MeshRef, MeshShape};
 use super::{ContactShape, RapierError, Shape};
 use nalgebra::{Matrix3, Rotation3, Vector3};
 use rapier3d_f64::parry::transformation::try_convex_hull;
@@ -157,6 +157,120 @@ pub fn link_shapes_from_urdf(
         shapes,
         hulls,
         capsules,
+        skipped_meshes,
+        warnings,
+    })
+}
+
+/// A shape that draws a link: one of its URDF `<visual>` elements, or one of its body's
+/// collision shapes when the body has no usable visual.
+#[derive(Clone, Debug, PartialEq)]
+pub struct VisualShape {
+    pub shape: ContactShape,
+    /// The visual's material colour (its own `<color>`, else the robot-level material of the
+    /// same name); `None` when it has none or the shape is a collision shape.
+    pub rgba: Option<[f64; 4]>,
+    /// `true` for a `<visual>` element, `false` for a collision shape standing in for one.
+    pub from_visual: bool,
+}
+
+/// The shapes of [`visual_shapes_from_urdf`] and what it could not use.
+#[derive(Clone, Debug, PartialEq)]
+pub struct VisualShapes {
+    pub shapes: Vec<VisualShape>,
+    /// Visual meshes that were not found or did not read.
+    pub skipped_meshes: Vec<SkippedMesh>,
+    /// Other skipped elements, one line each.
+    pub warnings: Vec<String>,
+}
+
+/// Shapes that draw every link of a URDF, on the bodies of `model` (loaded from the same
+/// file): its `<visual>` primitives and, for each visual mesh found (see
+/// [`resolve_mesh_path`]), the convex hull of its vertices (at most
+/// [`LinkShapeOptions::max_hull_vertices`]); a body with no usable visual is drawn with the
+/// shapes [`link_shapes_from_urdf`] gives it (collision primitives, hulls of collision meshes,
+/// fitted capsules). Missing or unreadable meshes are listed, never fatal.
+///
+/// # Errors
+/// The file cannot be read or is not URDF.
+pub fn visual_shapes_from_urdf(
+    path: impl AsRef<Path>,
+    model: &Model,
+    options: &LinkShapeOptions,
+) -> Result<VisualShapes, RapierError> {
+    let path = path.as_ref();
+    let urdf_error = |message: String| RapierError::Urdf {
+        path: path.display().to_string(),
+        message,
+    };
+    let text = std::fs::read_to_string(path).map_err(|e| urdf_error(e.to_string()))?;
+    let robot = parse_urdf(&text).map_err(urdf_error)?;
+    let urdf_dir = path.parent().unwrap_or(Path::new("."));
+    let mut package_path = options.package_path.clone();
+    if options.ros_package_path {
+        package_path.extend(ros_package_path());
+    }
+    let mut skipped_meshes = Vec::new();
+    let visuals = |link: &urdf_rs::Link| {
+        link.visual
+            .iter()
+            .map(|v| (v.name.clone(), v.origin.clone(), v.geometry.clone()))
+            .collect()
+    };
+    let mut mesh = |mesh: MeshRef| match mesh_hull(
+        &mesh,
+        urdf_dir,
+        &package_path,
+        options.max_hull_vertices,
+    ) {
+        Ok(shape) => MeshShape::Built(shape),
+        Err(why) => {
+            skipped_meshes.push(SkippedMesh {
+                link: mesh.link.to_string(),
+                filename: mesh.filename.to_string(),
+                why,
+            });
+            MeshShape::Recorded
+        }
+    };
+    let (placed, warnings) = urdf_elements(&robot, model, "visual", &visuals, &mut mesh);
+    let named: std::collections::HashMap<&str, [f64; 4]> = robot
+        .materials
+        .iter()
+        .filter_map(|m| Some((m.name.as_str(), m.color.as_ref()?.rgba.0)))
+        .collect();
+    let mut shapes: Vec<VisualShape> = placed
+        .into_iter()
+        .map(|p| {
+            let material = robot.links[p.link].visual[p.element].material.as_ref();
+            let rgba = material.and_then(|m| {
+                m.color
+                    .as_ref()
+                    .map(|c| c.rgba.0)
+                    .or_else(|| named.get(m.name.as_str()).copied())
+            });
+            VisualShape {
+                shape: p.shape,
+                rgba,
+                from_visual: true,
+            }
+        })
+        .collect();
+    let drawn: Vec<Option<usize>> = shapes.iter().map(|s| s.shape.body).collect();
+    let stand_ins = link_shapes_from_urdf(path, model, options)?;
+    shapes.extend(
+        stand_ins
+            .shapes
+            .into_iter()
+            .filter(|s| !drawn.contains(&s.body))
+            .map(|shape| VisualShape {
+                shape,
+                rgba: None,
+                from_visual: false,
+            }),
+    );
+    Ok(VisualShapes {
+        shapes,
         skipped_meshes,
         warnings,
     })

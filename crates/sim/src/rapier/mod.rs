@@ -89,9 +89,9 @@ mod meshes;
 mod shapes;
 
 pub use link_shapes::{
-    fitted_capsules, link_shapes_from_urdf, simplified_hull, LinkShapeOptions, LinkShapes,
-    SkippedMesh, CAPSULE_MIN_SEGMENT, CAPSULE_RADIUS_MAX, CAPSULE_RADIUS_MIN,
-    DEFAULT_MAX_HULL_VERTICES,
+    fitted_capsules, link_shapes_from_urdf, simplified_hull, visual_shapes_from_urdf,
+    LinkShapeOptions, LinkShapes, SkippedMesh, VisualShape, VisualShapes, CAPSULE_MIN_SEGMENT,
+    CAPSULE_RADIUS_MAX, CAPSULE_RADIUS_MIN, DEFAULT_MAX_HULL_VERTICES,
 };
 pub use meshes::{
     parse_dae, parse_obj, parse_stl, read_mesh_vertices, resolve_mesh_path, ros_package_path,

@@ -182,27 +182,61 @@ pub(crate) fn urdf_collisions(
     model: &Model,
     mesh: &mut dyn FnMut(MeshRef) -> MeshShape,
 ) -> (Vec<ContactShape>, Vec<String>) {
+    let collisions =
+        |link: &urdf_rs::Link| -> Vec<(Option<String>, urdf_rs::Pose, urdf_rs::Geometry)> {
+            link.collision
+                .iter()
+                .map(|c| (c.name.clone(), c.origin.clone(), c.geometry.clone()))
+                .collect()
+        };
+    let (placed, warnings) = urdf_elements(robot, model, "collision", &collisions, mesh);
+    (placed.into_iter().map(|p| p.shape).collect(), warnings)
+}
+
+/// A shape of a `<collision>` or `<visual>` element, placed on its body, and where it came from.
+pub(crate) struct PlacedElement {
+    pub shape: ContactShape,
+    /// Index of its link in `robot.links`.
+    pub link: usize,
+    /// Index of the element among the link's elements of its kind.
+    pub element: usize,
+}
+
+/// The `(name, origin, geometry)` of a link's elements of one kind.
+pub(crate) type Elements<'f> =
+    dyn Fn(&urdf_rs::Link) -> Vec<(Option<String>, urdf_rs::Pose, urdf_rs::Geometry)> + 'f;
+
+/// The shapes of the elements `elements` picks from every link of `robot` (`kind` names them in
+/// warnings: "collision", "visual"), on the bodies of `model`, and a warning for each one
+/// skipped; `mesh` turns each mesh into a shape (or says why not).
+pub(crate) fn urdf_elements(
+    robot: &urdf_rs::Robot,
+    model: &Model,
+    kind: &str,
+    elements: &Elements,
+    mesh: &mut dyn FnMut(MeshRef) -> MeshShape,
+) -> (Vec<PlacedElement>, Vec<String>) {
     let mut shapes = Vec::new();
     let mut warnings = Vec::new();
-    for link in &robot.links {
-        if link.collision.is_empty() {
+    for (link_index, link) in robot.links.iter().enumerate() {
+        let elements = elements(link);
+        if elements.is_empty() {
             continue;
         }
         let Some(frame) = model.frame_id(&link.name).map(|f| &model.frames[f]) else {
             warnings.push(format!(
-                "link '{}': not a frame of model '{}', its {} collision shape(s) skipped",
+                "link '{}': not a frame of model '{}', its {} {kind} shape(s) skipped",
                 link.name,
                 model.name,
-                link.collision.len()
+                elements.len()
             ));
             continue;
         };
-        for (k, collision) in link.collision.iter().enumerate() {
-            let label = match &collision.name {
-                Some(name) => format!("link '{}' collision '{name}'", link.name),
-                None => format!("link '{}' collision #{k}", link.name),
+        for (k, (name, origin, geometry)) in elements.iter().enumerate() {
+            let label = match name {
+                Some(name) => format!("link '{}' {kind} '{name}'", link.name),
+                None => format!("link '{}' {kind} #{k}", link.name),
             };
-            let origin = &collision.origin;
             if !origin
                 .xyz
                 .0
@@ -213,7 +247,7 @@ pub(crate) fn urdf_collisions(
                 warnings.push(format!("{label}: non-finite origin, skipped"));
                 continue;
             }
-            let shape = match primitive(&collision.geometry) {
+            let shape = match primitive(geometry) {
                 Ok(shape) => shape,
                 Err((filename, scale)) => {
                     let reference = MeshRef {
@@ -238,10 +272,14 @@ pub(crate) fn urdf_collisions(
             let placement = frame
                 .placement
                 .compose(&Se3::from_xyz_rpy(origin.xyz.0, origin.rpy.0));
-            shapes.push(ContactShape {
-                body: frame.body,
-                placement,
-                shape,
+            shapes.push(PlacedElement {
+                shape: ContactShape {
+                    body: frame.body,
+                    placement,
+                    shape,
+                },
+                link: link_index,
+                element: k,
             });
         }
     }

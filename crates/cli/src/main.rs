@@ -8,6 +8,7 @@ mod bench_controller;
 mod input;
 mod inspect;
 mod plot;
+mod replay;
 mod robustness;
 mod run;
 
@@ -33,6 +34,8 @@ enum Command {
     Bench(bench::BenchArgs),
     /// Run a scenario file: simulate, write CSV and an SVG plot.
     Run(run::RunArgs),
+    /// Write the 3D replay (one self-contained HTML file) of a recording.
+    Replay(replay::ReplayArgs),
     /// Contact-robustness benchmark: drop heights × perturbations, RCF against absolute-com.
     Robustness(robustness::RobustnessArgs),
 }
@@ -79,6 +82,7 @@ fn main() -> ExitCode {
         Command::Inspect(args) => inspect::run(&args).map_err(CliError::from),
         Command::Bench(args) => bench::run(&args).map_err(CliError::from),
         Command::Run(args) => run::run(&args),
+        Command::Replay(args) => replay::run(&args).map_err(CliError::from),
         Command::Robustness(args) => robustness::run(&args).map_err(CliError::from),
     };
     match result {

@@ -12,6 +12,7 @@ use rand::{Rng, SeedableRng};
 use saffron_control::task_force::actuated_dofs;
 use saffron_control::whole_body::SamplingDesign;
 use saffron_multibody::Data;
+use saffron_replay::{record_whole_body, DEFAULT_FPS};
 use saffron_sim::loop_controller::ControllerKind;
 use saffron_sim::whole_body_run::{run_whole_body, setup, WholeBodyRow, WholeBodyRun};
 use saffron_sim::whole_body_scenario::{Perturbation, WholeBodyScenario};
@@ -67,6 +68,10 @@ pub struct RobustnessArgs {
     /// Print the table as JSON.
     #[arg(long)]
     json: bool,
+    /// Write the 3D replay of every trial that does not stand again into this directory
+    /// (`CONTROLLER_drop-D_trial-I.html`).
+    #[arg(long)]
+    replay_dir: Option<PathBuf>,
 }
 
 /// What "stands again" means, as printed with the table.
@@ -444,9 +449,14 @@ fn run_trials(
                 scenario.ground = Some((plan.breaks_at, drop));
                 scenario.perturbation =
                     perturbation(args.seed, trial.index, &plan.joints, args.push);
-                let outcome = run_whole_body(&scenario)
-                    .map(|run| outcome(&run, plan.weight, drop, scenario.dt))
-                    .map_err(|e| format!("{}: {e}", plan.name));
+                let judge = |run: &WholeBodyRun| outcome(run, plan.weight, drop, scenario.dt);
+                let outcome = match &args.replay_dir {
+                    None => run_whole_body(&scenario)
+                        .map(|run| judge(&run))
+                        .map_err(|e| e.to_string()),
+                    Some(dir) => replay_failed(dir, plan, trial, drop, &scenario, judge),
+                }
+                .map_err(|e| format!("{}: {e}", plan.name));
                 if let Ok(mut r) = results.lock() {
                     r[i] = outcome;
                 }
@@ -462,6 +472,31 @@ fn run_trials(
         .map_err(|_| "a trial panicked".to_string())?
         .into_iter()
         .collect()
+}
+
+/// Runs a trial recorded, judges it, and writes its replay into `dir` when it does not stand
+/// again.
+fn replay_failed(
+    dir: &Path,
+    plan: &Plan,
+    trial: Trial,
+    drop: f64,
+    scenario: &WholeBodyScenario,
+    judge: impl Fn(&WholeBodyRun) -> Outcome,
+) -> Result<Outcome, String> {
+    let controller = plan.controllers[trial.controller].name();
+    let title = format!(
+        "{} — {controller}, drop {drop} m, trial {}",
+        plan.name, trial.index
+    );
+    let (run, recording) =
+        record_whole_body(scenario, &title, DEFAULT_FPS).map_err(|e| e.to_string())?;
+    let judged = judge(&run);
+    if !judged.stands_again {
+        let file = format!("{controller}_drop-{drop}_trial-{}.html", trial.index);
+        crate::replay::write_replay(&dir.join(file), &recording)?;
+    }
+    Ok(judged)
 }
 
 fn plot(path: &Path, plan: &Plan, args: &RobustnessArgs, table: &Table) -> Result<(), String> {

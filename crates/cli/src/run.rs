@@ -6,6 +6,7 @@
 use crate::plot::{plot_saff, plot_whole_body};
 use crate::CliError;
 use clap::Args;
+use saffron_replay::{record_saff, record_whole_body, Recording, DEFAULT_FPS};
 use saffron_sim::saff_run::{run_saff, SaffRun};
 use saffron_sim::scenario::SaffScenario;
 use saffron_sim::whole_body_run::{run_whole_body, WholeBodyRow, WholeBodyRun};
@@ -23,6 +24,28 @@ pub struct RunArgs {
     /// Write an SVG plot of the main signals here.
     #[arg(long)]
     plot: Option<PathBuf>,
+    /// Write the run's 3D replay here: one self-contained HTML file.
+    #[arg(long)]
+    replay: Option<PathBuf>,
+    /// Write the run's recording here (JSON: frames at 60 per second with the configuration,
+    /// body poses, CoM and contact forces; `saffron replay` turns it into a replay).
+    #[arg(long)]
+    record: Option<PathBuf>,
+}
+
+impl RunArgs {
+    /// Whether the run is recorded (for `--replay` or `--record`).
+    fn records(&self) -> bool {
+        self.replay.is_some() || self.record.is_some()
+    }
+
+    /// Refuses replay outputs that name the scenario file.
+    fn check_outputs(&self) -> Result<(), CliError> {
+        for out in self.replay.iter().chain(&self.record) {
+            crate::replay::not_an_input(out, &[&self.scenario]).map_err(CliError::Input)?;
+        }
+        Ok(())
+    }
 }
 
 /// Writes a file through a temporary sibling and a rename (creating missing directories).
@@ -98,10 +121,17 @@ pub fn run(args: &RunArgs) -> Result<String, CliError> {
     }
     let scenario =
         SaffScenario::load(&args.scenario).map_err(|e| CliError::Input(e.to_string()))?;
+    args.check_outputs()?;
     let name = args.scenario.display().to_string();
     let run = run_saff(&scenario).map_err(|e| CliError::Input(format!("{name}: {e}")))?;
     let last_t = run.rows.last().map_or(0.0, |r| r.t);
-    let outputs = Outputs::new(args, &name, scenario.controller.name(), &run.error, last_t);
+    let mut outputs = Outputs::new(args, &name, scenario.controller.name(), &run.error, last_t);
+    if args.records() {
+        let title = outputs.title();
+        let recording = record_saff(&scenario, &run, &title, DEFAULT_FPS)
+            .map_err(|e| CliError::Input(format!("{name}: {e}")))?;
+        outputs.recording = Some(recording);
+    }
     outputs.write(
         |out| run.write_csv(out),
         |title, tmp| plot_saff(&run, title, tmp),
@@ -117,6 +147,8 @@ struct Outputs<'a> {
     controller: &'a str,
     /// The error and the last time reached, for a run that stopped early.
     stopped: Option<(&'a str, f64)>,
+    /// The run's recording, for `--replay` and `--record`.
+    recording: Option<Recording>,
 }
 
 impl<'a> Outputs<'a> {
@@ -133,7 +165,13 @@ impl<'a> Outputs<'a> {
             name,
             controller,
             stopped: error.as_deref().map(|e| (e, last_t)),
+            recording: None,
         }
+    }
+
+    /// The run's title in plots and replays: the scenario and the controller.
+    fn title(&self) -> String {
+        format!("{} — {}", self.name, self.controller)
     }
 
     fn write(
@@ -146,15 +184,28 @@ impl<'a> Outputs<'a> {
             write_csv(path, csv).map_err(CliError::Failed)?;
         }
         if let Some(path) = &self.args.plot {
-            let title = format!("{} — {}", self.name, self.controller);
+            let title = self.title();
             write_atomically(path, |tmp| plot(&title, tmp)).map_err(CliError::Failed)?;
+        }
+        let mut wrote = Vec::new();
+        if let Some(recording) = &self.recording {
+            if let Some(path) = &self.args.record {
+                crate::replay::write_recording(path, recording).map_err(CliError::Failed)?;
+                wrote.push(crate::replay::wrote(path));
+            }
+            if let Some(path) = &self.args.replay {
+                crate::replay::write_replay(path, recording).map_err(CliError::Failed)?;
+                wrote.push(crate::replay::wrote(path));
+            }
         }
         match self.stopped {
             Some((e, t)) => Err(CliError::Failed(format!(
                 "{}: simulation stopped at t = {t} s: {e}",
                 self.name
             ))),
-            None => Ok(summary()),
+            None => Ok(wrote
+                .into_iter()
+                .fold(summary(), |text, line| text + "\n" + &line)),
         }
     }
 }
@@ -163,10 +214,19 @@ impl<'a> Outputs<'a> {
 fn run_whole_body_scenario(args: &RunArgs) -> Result<String, CliError> {
     let scenario =
         WholeBodyScenario::load(&args.scenario).map_err(|e| CliError::Input(e.to_string()))?;
+    args.check_outputs()?;
     let name = args.scenario.display().to_string();
-    let run = run_whole_body(&scenario).map_err(|e| CliError::Input(format!("{name}: {e}")))?;
+    let input = |e: saffron_sim::saff_run::RunError| CliError::Input(format!("{name}: {e}"));
+    let title = format!("{name} — {}", scenario.controller.name());
+    let (run, recording) = if args.records() {
+        let (run, recording) = record_whole_body(&scenario, &title, DEFAULT_FPS).map_err(input)?;
+        (run, Some(recording))
+    } else {
+        (run_whole_body(&scenario).map_err(input)?, None)
+    };
     let last_t = run.rows.last().map_or(0.0, |r| r.t);
-    let outputs = Outputs::new(args, &name, scenario.controller.name(), &run.error, last_t);
+    let mut outputs = Outputs::new(args, &name, scenario.controller.name(), &run.error, last_t);
+    outputs.recording = recording;
     outputs.write(
         |out| run.write_csv(out),
         |title, tmp| plot_whole_body(&run, title, tmp),

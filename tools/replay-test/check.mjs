@@ -149,7 +149,7 @@ try {
     await page.waitForFunction((e) => document.getElementById('time-display').textContent === e, next, { timeout: 5000 }).catch(() => {});
     const stepped = await page.textContent('#time-display');
     check(stepped === next, `step forward: display "${stepped}" (expected "${next}")`);
-    await page.selectOption('#speed', '2');
+    await page.selectOption('#speed', '0.5');
     const start = await page.evaluate(() => window.saffronReplay.time());
     const before = Date.now();
     await page.click('#play');
@@ -157,8 +157,8 @@ try {
     await page.click('#play');
     const wall = (Date.now() - before) / 1000;
     const played = await page.evaluate(() => window.saffronReplay.time()) - start;
-    check(played > 0.3 && played < 2 * wall + 0.1,
-      `play at 2×: ${played.toFixed(3)} s of the run in ${wall.toFixed(3)} s`);
+    check(played > 0.1 && played < 0.5 * wall + 0.1,
+      `play at 0.5×: ${played.toFixed(3)} s of the run in ${wall.toFixed(3)} s`);
     check(requests.length === 0, `no network requests (${requests.length})`);
     check(errors.length === 0, `no console errors${errors.length ? ': ' + errors.join(' | ') : ''}`);
   }

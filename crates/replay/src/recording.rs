@@ -139,9 +139,11 @@ impl std::fmt::Display for RecordingError {
 
 impl std::error::Error for RecordingError {}
 
-/// `x` rounded to a multiple of `unit`.
+/// `x` rounded to a multiple of `unit` (a power of ten at most 1), as the nearest `f64` to the
+/// decimal (so that JSON writes it short).
 pub(crate) fn round(x: f64, unit: f64) -> f64 {
-    (x / unit).round() * unit
+    let scale = (1.0 / unit).round();
+    (x * scale).round() / scale
 }
 
 /// A pose `[x, y, z, qx, qy, qz, qw]` of a rotation and a translation.

@@ -29,11 +29,11 @@ pub fn record_saff(
     let (_, params) = scenario_model(scenario)?;
     let frame_dt = 1.0 / fps;
     let mut picked = Vec::new();
-    let mut next = 0.0;
+    let mut next = 0;
     for (i, row) in run.rows.iter().enumerate() {
-        if row.t >= next - 1e-9 && picked.last().is_none_or(|&p: &usize| run.rows[p].t < row.t) {
+        if row.t >= next as f64 * frame_dt - 1e-9 {
             picked.push(i);
-            next = (row.t / frame_dt).floor() * frame_dt + frame_dt;
+            next = (row.t / frame_dt + 1e-6).floor() as usize + 1;
         }
     }
     if let Some(last) = run.rows.len().checked_sub(1) {

@@ -36,7 +36,8 @@ if (!existsSync(replay)) {
   process.exit(2);
 }
 
-const VIEWPORT = { width: 960, height: 600 };
+// Documentation screenshots are smaller than the checked ones (the PNGs are committed).
+const VIEWPORT = mode === 'screenshot' ? { width: 800, height: 500 } : { width: 960, height: 600 };
 const browser = await chromium.launch({
   executablePath: executable,
   headless: true,

@@ -125,7 +125,7 @@ pub fn record_saff(
             .copied()
             .find(|&t| run.break_time.is_some_and(|tb| t > tb)),
         plots: vec![Series {
-            name: "relative CoM-to-foot error z_R − z_R,ref".into(),
+            name: "z_R − z_R,ref".into(),
             unit: "mm".into(),
             values: rows()
                 .map(|r| round((r.z_r - r.z_r_ref) * 1e3, 0.01))

@@ -196,7 +196,7 @@ fn recording(
         landing: run.landing,
         plots: vec![
             Series {
-                name: "relative CoM-to-foot error".into(),
+                name: "CoM-to-foot error".into(),
                 unit: "mm".into(),
                 values: rel_error,
             },

@@ -160,7 +160,7 @@
     }
     return size;
   })();
-  const orbit = { azimuth: -0.9, elevation: 0.25, distance: Math.max(2.2, 2.6 * extent) };
+  const orbit = { azimuth: -0.9, elevation: 0.25, distance: Math.max(1.8, 2.1 * extent) };
   const target = new T.Vector3();
   function placeCamera() {
     const c = Math.cos(orbit.elevation);
@@ -243,7 +243,7 @@
   const plotCanvas = document.getElementById('plot');
   const plotContext = plotCanvas.getContext('2d');
   const COLOURS = ['#1f5bd8', '#8e3bb5'];
-  const box = { left: 44, right: plotCanvas.width - 44, top: 22, bottom: plotCanvas.height - 20 };
+  const box = { left: 50, right: plotCanvas.width - 44, top: 22, bottom: plotCanvas.height - 20 };
   function tx(t) { return box.left + (box.right - box.left) * (t - times[0]) / Math.max(1e-9, tEnd - times[0]); }
   const background = document.createElement('canvas');
   background.width = plotCanvas.width;

@@ -3,7 +3,8 @@
 //! A [`Recording`] holds what a replay draws at the display rate (60 frames per second by
 //! default): the robot's bodies with their URDF visual shapes (meshes as convex hulls; a body
 //! without visuals shows its collision shapes or fitted capsules), each body's pose per frame
-//! (quantized to 1 mm and 1/32767 per quaternion component, packed as base64), the CoM, the
+//! (quantized to 1 mm — coarser only beyond ±32 m — and 1/32767 per quaternion component,
+//! packed as base64), the CoM, the
 //! ground's contact forces, the ground and its break, the landing, and the signals of a small
 //! synchronized plot; whole-body recordings also keep the configuration `q` per frame.
 //! [`record_whole_body`] runs a whole-body scenario and records it; [`record_saff`] records a

@@ -10,7 +10,8 @@ pub const FORMAT: &str = "saffron-replay";
 pub const VERSION: u32 = 1;
 /// Default display rate of a recording, frames per second.
 pub const DEFAULT_FPS: f64 = 60.0;
-/// Positions in [`Recording::poses`] are integers in this unit, m (±32.767 m reachable).
+/// Finest unit of the positions in [`Recording::poses`], m: 1 mm while every position is within
+/// ±32.767 m, coarser for runs that go farther (a diverging controller).
 pub const POSITION_UNIT: f64 = 0.001;
 /// Quaternion components in [`Recording::poses`] are integers in this unit.
 pub const QUATERNION_UNIT: f64 = 1.0 / 32767.0;
@@ -35,9 +36,12 @@ pub struct Recording {
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub scenery: Vec<BodyShape>,
     /// Base64 of little-endian `i16`s: for each frame, for each body, its pose in the world
-    /// `[x, y, z, qx, qy, qz, qw]`, positions in [`POSITION_UNIT`], the unit quaternion's
-    /// components in [`QUATERNION_UNIT`].
+    /// `[x, y, z, qx, qy, qz, qw]`, positions in [`Recording::position_unit`], the unit
+    /// quaternion's components in [`QUATERNION_UNIT`].
     pub poses: String,
+    /// The unit of the positions in [`Recording::poses`], m: [`POSITION_UNIT`], or the
+    /// largest |position| over 32767 when that is coarser.
+    pub position_unit: f64,
     /// The robot's centre of mass at each frame, m.
     pub com: Vec<[f64; 3]>,
     /// The ground's forces on the robot at each frame: `[x, y, z, fx, fy, fz]` (point of
@@ -153,17 +157,24 @@ pub fn pose(rotation: &Matrix3<f64>, translation: &Vector3<f64>) -> [f64; 7] {
     [t.x, t.y, t.z, q.i, q.j, q.k, q.w]
 }
 
-/// Appends the quantized pose to `out` (the layout of [`Recording::poses`]).
-pub(crate) fn push_pose(out: &mut Vec<u8>, pose: &[f64; 7]) {
+/// Poses packed as [`Recording::poses`], and their position unit.
+pub(crate) fn pack_poses(poses: &[[f64; 7]]) -> (String, f64) {
+    let farthest = poses
+        .iter()
+        .flat_map(|p| &p[..3])
+        .map(|x| x.abs())
+        .filter(|x| x.is_finite())
+        .fold(0.0, f64::max);
+    let unit = POSITION_UNIT.max(farthest / 32767.0);
     let quantize = |x: f64, unit: f64| (x / unit).round().clamp(-32767.0, 32767.0) as i16;
-    for (k, &x) in pose.iter().enumerate() {
-        let unit = if k < 3 {
-            POSITION_UNIT
-        } else {
-            QUATERNION_UNIT
-        };
-        out.extend_from_slice(&quantize(x, unit).to_le_bytes());
+    let mut bytes = Vec::with_capacity(poses.len() * 14);
+    for pose in poses {
+        for (k, &x) in pose.iter().enumerate() {
+            let q = quantize(x, if k < 3 { unit } else { QUATERNION_UNIT });
+            bytes.extend_from_slice(&q.to_le_bytes());
+        }
     }
+    (base64::encode(&bytes), unit)
 }
 
 impl Recording {
@@ -220,7 +231,7 @@ impl Recording {
                         let first = (f * self.bodies.len() + b) * 7;
                         std::array::from_fn(|k| {
                             let unit = if k < 3 {
-                                POSITION_UNIT
+                                self.position_unit
                             } else {
                                 QUATERNION_UNIT
                             };
@@ -261,7 +272,7 @@ impl Recording {
             ));
         }
         self.decoded_poses()?;
-        let scalars = [self.weight, self.ground.drop];
+        let scalars = [self.weight, self.ground.drop, self.position_unit];
         let numbers = self
             .times
             .iter()

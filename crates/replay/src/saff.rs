@@ -1,8 +1,7 @@
 //! Recording a SAFF run: the trunk and the foot as two boxes sliding on a vertical rail.
 
-use crate::base64;
 use crate::recording::{
-    push_pose, round, Body, BodyShape, Configuration, Geometry, GroundInfo, Recording, Series,
+    pack_poses, round, Body, BodyShape, Configuration, Geometry, GroundInfo, Recording, Series,
     FORMAT, VERSION,
 };
 use saffron_sim::saff_run::{scenario_model, RunError, SaffRun};
@@ -86,9 +85,10 @@ pub fn record_saff(
     let mut poses = Vec::new();
     for &i in &picked {
         let r = &run.rows[i];
-        push_pose(&mut poses, &identity(r.z_trunk));
-        push_pose(&mut poses, &identity(r.z_foot));
+        poses.push(identity(r.z_trunk));
+        poses.push(identity(r.z_foot));
     }
+    let (poses, position_unit) = pack_poses(&poses);
     let rows = || picked.iter().map(|&i| &run.rows[i]);
     Ok(Recording {
         format: FORMAT.into(),
@@ -97,7 +97,8 @@ pub fn record_saff(
         times: rows().map(|r| round(r.t, 1e-6)).collect(),
         bodies,
         scenery: vec![rail],
-        poses: base64::encode(&poses),
+        poses,
+        position_unit,
         com: rows().map(|r| [0.0, 0.0, round(r.z_com, 1e-4)]).collect(),
         contacts: rows()
             .map(|r| {

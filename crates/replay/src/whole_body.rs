@@ -1,9 +1,8 @@
 //! Recording a whole-body run: the scenario's robot drawn with its URDF visuals, the poses of
 //! its bodies computed by forward kinematics at each displayed frame.
 
-use crate::base64;
 use crate::recording::{
-    pose, push_pose, round, Body, BodyShape, Configuration, FrameRate, Geometry, GroundInfo,
+    pack_poses, pose, round, Body, BodyShape, Configuration, FrameRate, Geometry, GroundInfo,
     Recording, Series, FORMAT, VERSION,
 };
 use nalgebra::{DVector, Vector3};
@@ -128,10 +127,7 @@ fn recording(
         mb::update_frame_placements(model, &mut data);
         for (b, _) in &bodies {
             let placement = &data.o_m_i[*b];
-            push_pose(
-                &mut poses,
-                &pose(&placement.rotation, &placement.translation),
-            );
+            poses.push(pose(&placement.rotation, &placement.translation));
         }
         com.push(c.map(|x| round(x, 1e-4)).into());
         let arrows = frame.forces.iter().map(|(body, force)| {
@@ -179,6 +175,7 @@ fn recording(
             round(window(i, &tilt), 0.01)
         })
         .collect();
+    let (poses, position_unit) = pack_poses(&poses);
     Ok(Recording {
         format: FORMAT.into(),
         version: VERSION,
@@ -186,7 +183,8 @@ fn recording(
         times: frames.iter().map(|f| round(f.t, 1e-6)).collect(),
         bodies: bodies.into_iter().map(|(_, body)| body).collect(),
         scenery: Vec::new(),
-        poses: base64::encode(&poses),
+        poses,
+        position_unit,
         com,
         contacts,
         ground: GroundInfo {

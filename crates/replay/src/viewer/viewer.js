@@ -10,14 +10,14 @@
   const nb = data.bodies.length;
   const tEnd = times[frames - 1];
 
-  // Packed poses: little-endian int16, [x, y, z] in mm then the quaternion in 1/32767.
+  // Packed poses: little-endian int16, [x, y, z] in position_unit then the quaternion in 1/32767.
   const poses = (function () {
     const text = atob(data.poses);
     const view = new DataView(new ArrayBuffer(text.length));
     for (let i = 0; i < text.length; i++) view.setUint8(i, text.charCodeAt(i));
     const out = new Float32Array(text.length / 2);
     for (let k = 0; k < out.length; k++) {
-      out[k] = view.getInt16(2 * k, true) * (k % 7 < 3 ? 0.001 : 1 / 32767);
+      out[k] = view.getInt16(2 * k, true) * (k % 7 < 3 ? data.position_unit : 1 / 32767);
     }
     return out;
   })();

@@ -254,7 +254,11 @@ impl Recording {
         if frames == 0 {
             return bad("no frames".into());
         }
-        if let Some(w) = self.times.windows(2).find(|w| !(w[1] > w[0])) {
+        if let Some(w) = self
+            .times
+            .windows(2)
+            .find(|w| w[1].partial_cmp(&w[0]) != Some(std::cmp::Ordering::Greater))
+        {
             return bad(format!("times: {} then {}, not increasing", w[0], w[1]));
         }
         if self.com.len() != frames || self.contacts.len() != frames {

@@ -23,9 +23,8 @@ check="node tools/replay-test/check.mjs"
 
 "$saffron" run scenarios/biped_fall.toml --replay "$out/biped_fall.html" --record "$out/biped_fall.json" | tail -2
 $check check "$out/biped_fall.html" "$out"
-if [ ! -x /usr/bin/chromium ] && [ -z "${CHROMIUM:-}" ]; then
-    exit 0
-fi
+# Without a browser check.mjs has skipped (or failed, in CI): nothing more to check.
+[ -x "${CHROMIUM:-/usr/bin/chromium}" ] || exit 0
 
 # Negative control: without the robot's shapes the pixel check must fail.
 node -e '

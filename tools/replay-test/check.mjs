@@ -6,7 +6,7 @@
 //     follows the slider, that robot-coloured pixels fill the middle of the view around where
 //     the camera aims (the CoM), that play advances time and the step button moves one frame,
 //     and that the console shows no error. Exit code 1 on any failed check.
-//   node check.mjs screenshot REPLAY.html OUT.png [t0|impact|end]
+//   node check.mjs screenshot REPLAY.html OUT.png [t0|impact|after-impact|end]
 //     One screenshot at that moment (default: impact), for the documentation.
 //
 // Playwright starts Chromium with a fresh profile of its own. Chromium is /usr/bin/chromium (Debian's `chromium`; CHROMIUM overrides). When it is missing
@@ -19,7 +19,7 @@ import { pathToFileURL } from 'node:url';
 const executable = process.env.CHROMIUM || '/usr/bin/chromium';
 const [mode, replay, out, moment = 'impact'] = process.argv.slice(2);
 if (!['check', 'screenshot'].includes(mode) || !replay || !out) {
-  console.error('usage: node check.mjs check REPLAY.html OUT_DIR | screenshot REPLAY.html OUT.png [t0|impact|end]');
+  console.error('usage: node check.mjs check REPLAY.html OUT_DIR | screenshot REPLAY.html OUT.png [t0|impact|after-impact|end]');
   process.exit(2);
 }
 if (!existsSync(executable)) {
@@ -77,6 +77,9 @@ try {
     impact: info.landing === null || info.landing === undefined ? Math.floor(info.frames / 2) : frameAt(info.landing),
     end: info.frames - 1,
   };
+  // Just after the landing: the impact's ground forces are drawn.
+  moments['after-impact'] = Math.min(info.frames - 1, info.landing === null || info.landing === undefined
+    ? moments.impact : frameAt(info.landing + 0.05));
 
   // Seeks with the slider as a user would; the display must show that frame's time.
   async function seek(frame) {
@@ -126,7 +129,7 @@ try {
 
   if (mode === 'screenshot') {
     const frame = moments[moment];
-    if (frame === undefined) throw new Error(`moment ${moment}: not t0, impact or end`);
+    if (frame === undefined) throw new Error(`moment ${moment}: not t0, impact, after-impact or end`);
     await seek(frame);
     await page.screenshot({ path: out });
     console.log(`${out}: ${basename(replay)} at t = ${info.times[frame].toFixed(3)} s`);
@@ -134,7 +137,8 @@ try {
     mkdirSync(out, { recursive: true });
     const name = basename(replay, '.html');
     check(info.frames > 100, `${info.frames} frames`);
-    for (const [label, frame] of Object.entries(moments)) {
+    for (const label of ['t0', 'impact', 'end']) {
+      const frame = moments[label];
       const { expected, shown } = await seek(frame);
       check(shown === expected, `${label}: slider at frame ${frame}, display "${shown}" (expected "${expected}")`);
       const png = await page.screenshot({ path: join(out, `${name}-${label}.png`) });

@@ -6,7 +6,7 @@
 #   tools/replay-test/run.sh            skips when /usr/bin/chromium is missing
 #   SAFFRON_REQUIRE_CHROMIUM=1 tools/replay-test/run.sh    fails instead (CI)
 #   tools/replay-test/run.sh --docs     also writes docs/replay-<scenario>.png for every
-#                                       shipped scenario (at the landing)
+#                                       shipped scenario (50 ms after the landing)
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 out=out/replay-test
@@ -45,7 +45,7 @@ if [ "${1:-}" = --docs ]; then
     for scenario in scenarios/*.toml; do
         name=$(basename "$scenario" .toml)
         "$saffron" run "$scenario" --replay "$out/$name.html" >/dev/null
-        $check screenshot "$out/$name.html" "docs/replay-$name.png" impact
+        $check screenshot "$out/$name.html" "docs/replay-$name.png" after-impact
         ls -l "$out/$name.html" | awk '{print "    replay size " $5 " bytes"}'
     done
 fi

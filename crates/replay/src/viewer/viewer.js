@@ -140,14 +140,22 @@
     new T.LineBasicMaterial({ color: BLUE, transparent: true, opacity: 0.6 }));
   scene.add(plumb);
   const maxContacts = data.contacts.reduce(function (m, c) { return Math.max(m, c.length); }, 0);
+  // Force arrows: a shaft and a head along z, scaled and turned per frame; drawn over the robot
+  // (they start at the soles, inside the feet).
+  const arrowMaterial = new T.MeshBasicMaterial({ color: 0x1e9e4a, depthTest: false });
+  const shaftGeometry = new T.CylinderGeometry(0.012, 0.012, 1, 12).rotateX(Math.PI / 2).translate(0, 0, 0.5);
+  const headGeometry = new T.CylinderGeometry(0, 0.03, 0.08, 16).rotateX(Math.PI / 2).translate(0, 0, 0.04);
+  const Z = new T.Vector3(0, 0, 1);
   const arrows = [];
   for (let k = 0; k < maxContacts; k++) {
-    const arrow = new T.ArrowHelper(new T.Vector3(0, 0, 1), new T.Vector3(), 0.1, 0x1e9e4a, 0.06, 0.04);
+    const arrow = new T.Group();
+    const shaft = new T.Mesh(shaftGeometry, arrowMaterial);
+    const head = new T.Mesh(headGeometry, arrowMaterial);
+    shaft.renderOrder = head.renderOrder = 11;
+    arrow.add(shaft, head);
     arrow.visible = false;
-    // Drawn over the robot: the arrows start at the soles, inside the feet.
-    [arrow.line, arrow.cone].forEach(function (part) { part.material.depthTest = false; part.renderOrder = 11; });
     scene.add(arrow);
-    arrows.push(arrow);
+    arrows.push({ group: arrow, shaft: shaft, head: head });
   }
   const FORCE_SCALE = 0.5 / data.weight; // the robot's weight draws 0.5 m long
 
@@ -226,13 +234,16 @@
     const contacts = data.contacts[a < 0.5 ? at.i : j];
     arrows.forEach(function (arrow, k) {
       const c = contacts[k];
-      if (!c) { arrow.visible = false; return; }
-      const force = new T.Vector3(c[3], c[4], c[5]);
+      const force = c ? new T.Vector3(c[3], c[4], c[5]) : new T.Vector3();
       const length = Math.min(2, force.length() * FORCE_SCALE);
-      arrow.visible = length > 0.005;
-      arrow.position.set(c[0], c[1], c[2]);
-      arrow.setDirection(force.normalize());
-      arrow.setLength(length, Math.min(0.06, 0.4 * length), Math.min(0.04, 0.3 * length));
+      arrow.group.visible = length > 0.005;
+      if (!arrow.group.visible) return;
+      const head = Math.min(0.08, 0.4 * length);
+      arrow.group.position.set(c[0], c[1], c[2]);
+      arrow.group.quaternion.setFromUnitVectors(Z, force.normalize());
+      arrow.shaft.scale.set(1, 1, length - head);
+      arrow.head.position.set(0, 0, length - head);
+      arrow.head.scale.set(1, 1, head / 0.08);
     });
     showGround(t);
     target.copy(com.position);

@@ -80,7 +80,7 @@ struct Frame {
 }
 
 /// Writes the figure of `run` as an SVG file at `path` (about 1000 × 1100 px). A run stopped by
-/// an error is plotted up to where it stopped, with "stopped: <error>" under the title.
+/// an error is plotted up to where it stopped, with `stopped: <error>` under the title.
 /// Non-finite values are left out of the lines and of the axis ranges; constant series get a
 /// padded range. Fails only on a run without any row at a finite time, or if the file cannot
 /// be written.

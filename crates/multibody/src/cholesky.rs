@@ -29,7 +29,7 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     (partial[0] + partial[1]) + (partial[2] + partial[3]) + tail
 }
 
-/// Factors `data.mass_matrix` (as left by [`crate::crba`]) into `U D Uᵀ`, kept in `Data`.
+/// Factors `data.mass_matrix` (as left by [`crate::crba()`]) into `U D Uᵀ`, kept in `Data`.
 ///
 /// For `k` from the leaves up, with `s = k + 1 .. k + n_k` its descendants:
 /// `D_k = M_kk − U_k,s D_s U_k,sᵀ` and, for each ancestor `j`,

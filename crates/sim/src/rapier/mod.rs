@@ -7,7 +7,7 @@
 //!   moments and frame computed here ([`mass_properties`]: parry's own
 //!   `MassProperties::with_inertia_matrix` loses the principal frame of small tensors). The
 //!   body's rapier frame *is* its Saffron joint frame, except for a floating root (see below).
-//!   Contact colliders add no mass (exactly: see [`massless_collider`]). Mass properties are computed at
+//!   Contact colliders add no mass (exactly: see `massless_collider`). Mass properties are computed at
 //!   construction (rapier would otherwise only do it at the first step's user-change pass).
 //! - `Revolute`/`Continuous{axis}` → a multibody joint with one free angular DoF, `Prismatic{axis}`
 //!   → one free linear DoF. Rapier's joint DoF is the local x axis of the joint frames, so both

@@ -10,6 +10,7 @@ use nalgebra::Matrix6xX;
 use nalgebra::Vector3;
 use rand::rngs::StdRng;
 use rand::SeedableRng;
+use saffron::control::reference::WholeBodyTask;
 use saffron::control::saff::{RelativeReference, SaffController, SaffControllerKind, SaffGains};
 use saffron::control::whole_body::WholeBodyKind;
 use saffron::multibody::{self as mb, load_urdf, Data, Root};
@@ -152,4 +153,53 @@ fn algorithms_and_control_cycles_allocate_nothing() {
         saffron::qp::QpStatus::Unconstrained
     );
     assert_eq!(n, 0, "100 whole-body RCF cycles allocated {n} times");
+
+    // The same controller in a user's own loop: references set every cycle, then the cycle,
+    // its status and a task error.
+    let com = controller
+        .initial_value(WholeBodyTask::Com)
+        .unwrap()
+        .clone();
+    let posture = controller
+        .initial_value(WholeBodyTask::Posture)
+        .unwrap()
+        .clone();
+    let foot = controller
+        .initial_value(WholeBodyTask::FootPosition(1))
+        .unwrap()
+        .clone();
+    let zeros = vec![0.0; posture.len()];
+    let mut error = [0.0; 3];
+    let mut x = [0.0; 3];
+    let n = allocations_during(|| {
+        for k in 0..100 {
+            x.copy_from_slice(com.as_slice());
+            x[1] += 1e-4 * k as f64;
+            controller
+                .set_reference(WholeBodyTask::Com, &x, &[0.0, 0.01, 0.0], &[0.0; 3])
+                .unwrap();
+            controller
+                .set_reference(WholeBodyTask::Trunk, &[0.0; 3], &[0.0; 3], &[0.0; 3])
+                .unwrap();
+            controller
+                .set_reference(
+                    WholeBodyTask::FootPosition(1),
+                    foot.as_slice(),
+                    &[0.0; 3],
+                    &[0.0; 3],
+                )
+                .unwrap();
+            controller
+                .set_reference(WholeBodyTask::Posture, posture.as_slice(), &zeros, &zeros)
+                .unwrap();
+            controller
+                .compute_references(biped, &mut data, q, v)
+                .unwrap();
+            controller
+                .task_error(WholeBodyTask::Com, &mut error)
+                .unwrap();
+            controller.cycle_status();
+        }
+    });
+    assert_eq!(n, 0, "100 user-loop RCF cycles allocated {n} times");
 }

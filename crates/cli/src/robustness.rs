@@ -7,14 +7,9 @@
 use crate::run::write_atomically;
 use clap::Args;
 use plotters::prelude::*;
-use rand::rngs::StdRng;
-use rand::{Rng, SeedableRng};
-use saffron_control::task_force::actuated_dofs;
-use saffron_control::whole_body::SamplingDesign;
-use saffron_multibody::Data;
 use saffron_sim::loop_controller::ControllerKind;
-use saffron_sim::whole_body_run::{run_whole_body, setup, WholeBodyRow, WholeBodyRun};
-use saffron_sim::whole_body_scenario::{Perturbation, WholeBodyScenario};
+use saffron_sim::robustness::{Outcome, Trials, CRITERION};
+use saffron_sim::whole_body_scenario::WholeBodyScenario;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::io::IsTerminal;
@@ -69,74 +64,6 @@ pub struct RobustnessArgs {
     json: bool,
 }
 
-/// What "stands again" means, as printed with the table.
-pub const CRITERION: &str = "over the last second: trunk tilt < 10°, only the feet touch the ground, the CoM's ground projection inside the support polygon, |v_com| < 5 cm/s";
-
-/// How a trial ended, and how it landed.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Outcome {
-    pub stands_again: bool,
-    /// Largest trunk tilt over the last second, degrees.
-    pub tilt_deg: f64,
-    /// Largest |v_com| over the last second, m/s.
-    pub com_speed: f64,
-    /// Peak vertical ground force after the break over the robot's weight.
-    pub peak_force_ratio: f64,
-    /// Time with some torque at its limit, s.
-    pub saturated_s: f64,
-    /// Lowest CoM height above the ground it ends on, m.
-    pub lowest_com: f64,
-    /// Time from the landing until the criterion's conditions last held without a break, s
-    /// (NaN when they never settle).
-    pub settling_s: f64,
-}
-
-/// The conditions of the criterion at one step.
-fn upright(row: &WholeBodyRow) -> bool {
-    row.base_roll.hypot(row.base_pitch).to_degrees() < 10.0
-        && row.other_contacts == 0
-        && row.feet_in_contact > 0
-        && row.com_over_support
-        && row.com_velocity.norm() < 0.05
-}
-
-/// Judges a run: it stands again when [`upright`] holds over its whole last second.
-pub fn outcome(run: &WholeBodyRun, weight: f64, drop: f64, dt: f64) -> Outcome {
-    let Some(last) = run.rows.last() else {
-        return Outcome::default();
-    };
-    let tail = run.rows.iter().filter(|r| r.t > last.t - 1.0);
-    let after_break = |r: &&WholeBodyRow| run.break_time.is_none_or(|tb| r.t > tb);
-    let ground = run.break_time.map_or(0.0, |_| -drop);
-    let settled_from = run
-        .rows
-        .iter()
-        .rposition(|r| !upright(r))
-        .map_or(0.0, |i| run.rows.get(i + 1).map_or(f64::NAN, |r| r.t));
-    let landing = run.landing.or(run.break_time).unwrap_or(0.0);
-    Outcome {
-        stands_again: run.error.is_none() && tail.clone().all(upright),
-        tilt_deg: tail
-            .clone()
-            .map(|r| r.base_roll.hypot(r.base_pitch).to_degrees())
-            .fold(0.0, f64::max),
-        com_speed: tail.map(|r| r.com_velocity.norm()).fold(0.0, f64::max),
-        peak_force_ratio: run
-            .rows
-            .iter()
-            .filter(after_break)
-            .map(|r| r.ground_force / weight)
-            .fold(0.0, f64::max),
-        saturated_s: run.rows.iter().filter(|r| r.max_tau_ratio >= 0.999).count() as f64 * dt,
-        lowest_com: run
-            .rows
-            .iter()
-            .map(|r| r.com.z - ground)
-            .fold(f64::INFINITY, f64::min),
-        settling_s: (settled_from - landing).max(0.0),
-    }
-}
-
 /// Wilson score interval (95 %) of `k` successes in `n` trials.
 pub fn wilson(k: usize, n: usize) -> (f64, f64) {
     if n == 0 {
@@ -161,36 +88,6 @@ pub fn wilson(k: usize, n: usize) -> (f64, f64) {
     (lo.max(0.0), hi.min(1.0))
 }
 
-/// A random perturbation, the same for trial `index` whatever the controller and the drop:
-/// base offset ±1 cm horizontally and up to 1 cm up, ±0.03 rad on every actuated joint, a push
-/// of the whole robot up to ±`push` m/s along each horizontal axis. (A standing robot cannot
-/// absorb much more than 0.1 m/s without a step: with the linear inverted pendulum's
-/// `ω₀ = √(g/z_com)` ≈ 3.3 s⁻¹, 0.3 m/s moves the capture point 9 cm, past the toes.)
-fn perturbation(seed: u64, index: usize, joints: &[String], push: f64) -> Perturbation {
-    let mut rng = StdRng::seed_from_u64(seed ^ (index as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15));
-    let mut joint_offsets = BTreeMap::new();
-    for name in joints {
-        joint_offsets.insert(name.clone(), rng.random_range(-0.03..0.03));
-    }
-    let mut horizontal = || {
-        if push > 0.0 {
-            rng.random_range(-push..push)
-        } else {
-            0.0
-        }
-    };
-    let base_velocity = [horizontal(), horizontal(), 0.0];
-    Perturbation {
-        base_offset: [
-            rng.random_range(-0.01..0.01),
-            rng.random_range(-0.01..0.01),
-            rng.random_range(0.0..0.01),
-        ],
-        base_velocity,
-        joint_offsets,
-    }
-}
-
 /// One cell's trial: drop index, controller index, trial index.
 #[derive(Clone, Copy, Debug)]
 struct Trial {
@@ -199,16 +96,8 @@ struct Trial {
     index: usize,
 }
 
-/// The benchmark's inputs, checked.
-struct Plan {
-    name: String,
-    breaks_at: f64,
-    controllers: Vec<ControllerKind>,
-    /// Each controller's scenario with its sampling caps designed once, at the nominal state.
-    templates: Vec<WholeBodyScenario>,
-    joints: Vec<String>,
-    weight: f64,
-}
+/// The benchmark's inputs, checked: the trials of the scenario.
+type Plan = Trials;
 
 fn plan(args: &RobustnessArgs) -> Result<Plan, String> {
     let base = WholeBodyScenario::load(&args.scenario).map_err(|e| e.to_string())?;
@@ -262,38 +151,7 @@ fn plan(args: &RobustnessArgs) -> Result<Plan, String> {
         }
         base.duration = duration;
     }
-    let nominal = setup(&base).map_err(|e| format!("{name}: {e}"))?;
-    let model = &nominal.model;
-    let actuated = actuated_dofs(model);
-    let joints = model
-        .joints
-        .iter()
-        .filter(|j| actuated.contains(&j.idx_v))
-        .map(|j| j.name.clone())
-        .collect();
-    let mut templates = Vec::new();
-    for &kind in &controllers {
-        let mut scenario = base.clone();
-        scenario.controller = kind;
-        let mut data = Data::new(model);
-        let built = nominal
-            .loop_controller(&scenario, kind, &mut data)
-            .map_err(|e| format!("{name}: {}: {e}", kind.name()))?;
-        if let Some(design) = built.loop_design() {
-            scenario.gains.stiffness_cap = design.stiffness_cap;
-            scenario.gains.damping_cap = design.damping_cap;
-            scenario.gains.sampling = SamplingDesign::Fixed;
-        }
-        templates.push(scenario);
-    }
-    Ok(Plan {
-        name,
-        breaks_at,
-        weight: model.total_mass() * -model.gravity.z,
-        controllers,
-        templates,
-        joints,
-    })
+    Trials::design(&base, &name, &controllers).map_err(|e| e.to_string())
 }
 
 /// Per-cell counts of the trials that stood again.
@@ -440,12 +298,8 @@ fn run_trials(
                 let i = next.fetch_add(1, Ordering::Relaxed);
                 let Some(&trial) = trials.get(i) else { break };
                 let drop = args.drops[trial.drop];
-                let mut scenario = plan.templates[trial.controller].clone();
-                scenario.ground = Some((plan.breaks_at, drop));
-                scenario.perturbation =
-                    perturbation(args.seed, trial.index, &plan.joints, args.push);
-                let outcome = run_whole_body(&scenario)
-                    .map(|run| outcome(&run, plan.weight, drop, scenario.dt))
+                let outcome = plan
+                    .run(trial.controller, drop, args.seed, trial.index, args.push)
                     .map_err(|e| format!("{}: {e}", plan.name));
                 if let Ok(mut r) = results.lock() {
                     r[i] = outcome;
@@ -540,6 +394,7 @@ fn plot(path: &Path, plan: &Plan, args: &RobustnessArgs, table: &Table) -> Resul
 #[cfg(test)]
 mod tests {
     use super::*;
+    use saffron_sim::robustness::perturbation;
 
     #[test]
     fn wilson_intervals_match_published_values() {

@@ -8,6 +8,7 @@
 
 pub mod contact_detection;
 pub mod inverse_dynamics;
+pub mod reference;
 pub mod saff;
 pub mod sampled_loop;
 pub mod task_force;

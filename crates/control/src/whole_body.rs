@@ -138,8 +138,8 @@ pub struct WholeBodyConfig {
 pub struct WholeBodyController {
     pub kind: WholeBodyKind,
     pub controller: TaskForceController,
-    initial: Vec<DVector<f64>>,
-    references: Vec<TaskReference>,
+    pub(crate) initial: Vec<DVector<f64>>,
+    pub(crate) references: Vec<TaskReference>,
     /// Desired `(stiffness, damping)` per task row, before the sampling caps.
     desired: Vec<(Vec<f64>, Vec<f64>)>,
     /// Free-floating task inertia `λ_i = 1/(J M⁻¹ Jᵀ)_ii` per task row at the initial state.

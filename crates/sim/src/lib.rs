@@ -12,9 +12,11 @@
 
 pub mod loop_controller;
 pub mod rapier;
+pub mod robustness;
 pub mod saff;
 pub mod saff_run;
 pub mod scenario;
+pub mod standing;
 pub mod support;
 pub mod whole_body_run;
 pub mod whole_body_scenario;

@@ -380,7 +380,7 @@ pub fn base_rotation(q: &DVector<f64>) -> UnitQuaternion<f64> {
 
 /// Rotates the base so that the stance foot is level (its frame world-aligned) and lowers it
 /// so that the lowest foot frame is at z = 0.
-fn place_soles_on_ground(model: &Model, q: &mut DVector<f64>, stance: usize) {
+pub(crate) fn place_soles_on_ground(model: &Model, q: &mut DVector<f64>, stance: usize) {
     let mut data = Data::new(model);
     mb::forward_kinematics_positions(model, &mut data, q.as_slice());
     mb::update_frame_placements(model, &mut data);

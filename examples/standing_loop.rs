@@ -22,7 +22,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     for side in ["left", "right"] {
         for (joint, angle) in [("hip_pitch", -0.3), ("knee", 0.6), ("ankle_pitch", -0.3)] {
             let j = model
-                .joint_id(&format!("{side}_{joint}"))
+                .joint_id(&format!("{side}_{joint}_joint"))
                 .ok_or("no such joint")?;
             q0[model.joints[j].idx_q] = angle;
         }

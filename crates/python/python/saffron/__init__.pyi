@@ -1,0 +1,256 @@
+"""Typed interface of the ``saffron`` package (the extension module ``saffron._saffron``).
+
+Conventions: SI units, z up, gravity (0, 0, -9.81). A free-flyer's configuration is
+``q = [x, y, z, qx, qy, qz, qw, joint positions]`` and its velocity
+``v = [base linear, base angular (both in the base frame), joint velocities]``. Jacobians are
+6×nv, linear rows first, at the frame origin with world-aligned axes (LOCAL_WORLD_ALIGNED).
+
+Inputs are 1-D float64 arrays (contiguous float64 NumPy arrays are read in place; anything
+else is converted). Outputs are new float64 arrays. Bad input raises ``ValueError`` (or
+``FileNotFoundError`` for a missing file) with a one-line message naming the file and the
+item; an internal error raises ``RuntimeError``.
+"""
+
+from os import PathLike
+from typing import Any, Dict, List, Literal, Mapping, Optional, Sequence, Tuple, Union
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: str
+
+ArrayLike = npt.ArrayLike
+Vector = npt.NDArray[np.float64]
+Matrix = npt.NDArray[np.float64]
+FrameRef = Union[str, int]
+Path = Union[str, "PathLike[str]"]
+ControllerKind = Literal["rcf", "absolute-com", "joint-impedance"]
+TaskName = Literal["com", "foot_position", "foot_orientation", "trunk", "posture"]
+
+class Joint:
+    """One joint: where its coordinates sit in ``q`` and ``v``."""
+
+    name: str
+    type: str
+    idx_q: int
+    nq: int
+    idx_v: int
+    nv: int
+    parent: Optional[int]
+
+class Frame:
+    """A frame: a link (also those merged through fixed joints) or a point on a body."""
+
+    name: str
+    body: Optional[int]
+
+class Data:
+    """The buffers the algorithms of one model write; make it with ``Model.data()``."""
+
+class Model:
+    """An immutable multibody model."""
+
+    @staticmethod
+    def from_urdf(
+        path: Path,
+        root: str = "free-flyer",
+        locked_joints: Optional[Sequence[str]] = None,
+        locked_angles: Optional[Mapping[str, float]] = None,
+        strict_inertia: bool = False,
+    ) -> Model:
+        """Load a URDF. ``root``: ``fixed``, ``free-flyer``, ``prismatic-x|y|z``,
+        ``revolute-x|y|z``, ``prismatic:X,Y,Z`` or ``revolute:X,Y,Z``. ``locked_joints``: names
+        or ``*``/``?`` patterns welded at ``locked_angles`` (default 0). Non-physical inertias
+        load as written with a ``UserWarning`` unless ``strict_inertia``.
+
+        Raises ``FileNotFoundError`` for a missing file, ``ValueError`` for a bad URDF."""
+    @property
+    def name(self) -> str: ...
+    @property
+    def path(self) -> str: ...
+    @property
+    def nq(self) -> int: ...
+    @property
+    def nv(self) -> int: ...
+    @property
+    def joints(self) -> List[Joint]:
+        """Joints in depth-first order."""
+    @property
+    def frames(self) -> List[Frame]: ...
+    @property
+    def total_mass(self) -> float: ...
+    @property
+    def gravity(self) -> Vector: ...
+    def frame_id(self, name: str) -> Optional[int]: ...
+    def joint_id(self, name: str) -> Optional[int]: ...
+    def neutral(self) -> Vector:
+        """Zero joints, identity base."""
+    def random_configuration(self, seed: int) -> Vector:
+        """Joints uniform within their limits (±π where unbounded), free-flyer position in
+        [-1, 1]³, a uniformly random unit quaternion; the same as the Rust
+        ``random_configuration`` with ``StdRng::seed_from_u64(seed)``."""
+    def integrate(self, q: ArrayLike, v: ArrayLike, dt: float) -> Vector:
+        """``q ⊕ v·dt``."""
+    def data(self) -> Data: ...
+
+def crba(m: Model, d: Data, q: ArrayLike) -> Matrix:
+    """Joint-space inertia matrix M(q), nv×nv."""
+
+def rnea(m: Model, d: Data, q: ArrayLike, v: ArrayLike, a: ArrayLike) -> Vector:
+    """Inverse dynamics τ = M(q) a + h(q, v)."""
+
+def aba(m: Model, d: Data, q: ArrayLike, v: ArrayLike, tau: ArrayLike) -> Vector:
+    """Forward dynamics: accelerations under the joint forces ``tau``."""
+
+def nonlinear_effects(m: Model, d: Data, q: ArrayLike, v: ArrayLike) -> Vector:
+    """Coriolis, centrifugal and gravity terms h(q, v)."""
+
+def gravity_torques(m: Model, d: Data, q: ArrayLike) -> Vector:
+    """Gravity torques g(q)."""
+
+def center_of_mass(m: Model, d: Data, q: ArrayLike) -> Vector:
+    """Centre of mass, world frame (3)."""
+
+def com_jacobian(m: Model, d: Data, q: ArrayLike) -> Matrix:
+    """CoM Jacobian, 3×nv."""
+
+def frame_placement(m: Model, d: Data, q: ArrayLike, frame: FrameRef) -> Tuple[Matrix, Vector]:
+    """``(R, p)``: the frame's rotation (3×3) and position (3) in the world."""
+
+def frame_jacobian(m: Model, d: Data, q: ArrayLike, frame: FrameRef) -> Matrix:
+    """Frame Jacobian, 6×nv, linear rows first, LOCAL_WORLD_ALIGNED."""
+
+def centroidal_momentum_matrix(m: Model, d: Data, q: ArrayLike) -> Matrix:
+    """A_G, 6×nv, linear rows first, about the CoM, world axes."""
+
+def kinetic_energy(m: Model, d: Data, q: ArrayLike, v: ArrayLike) -> float:
+    """½ vᵀ M(q) v."""
+
+def stand_on_ground(m: Model, q: ArrayLike, stance: str) -> Vector:
+    """``q`` turned and lowered so that the frame ``stance`` is level and the lowest body
+    frame is on z = 0."""
+
+class WholeBodyController:
+    """A whole-body controller (RCF by default) for your own loop.
+
+    Task coordinates (world axes; foot 0 is the stance foot):
+
+    - ``com``: CoM relative to the stance foot (absolute for ``absolute-com``), 3 values;
+    - ``foot_position`` (``foot=i``): foot i relative to the stance foot, i ≥ 1 (absolute,
+      every foot, for ``absolute-com``), 3 values;
+    - ``foot_orientation`` (``foot=i``, i ≥ 1) and ``trunk``: rotation vector
+      ``log(R_stanceᵀ R)`` in the stance foot's axes, 3 values;
+    - ``posture``: the actuated joints' positions, in DoF order.
+
+    Each reference starts at the task's value at the state the controller is built at.
+    Gain keywords are a scenario's ``[controller]`` keys: ``com_stiffness``,
+    ``com_damping_horizontal``, ``com_damping_vertical``, ``foot_stiffness``,
+    ``foot_damping``, ``orientation_stiffness``, ``orientation_damping``,
+    ``posture_stiffness``, ``posture_damping``, ``posture_weight``, ``damping_cap``,
+    ``stiffness_cap``, ``gain_margin``.
+    """
+
+    def __init__(
+        self,
+        model: Model,
+        feet: Sequence[str],
+        sole: Tuple[float, float],
+        kind: ControllerKind = "rcf",
+        q: Optional[ArrayLike] = None,
+        v: Optional[ArrayLike] = None,
+        trunk: Optional[str] = None,
+        friction: float = 0.8,
+        dt: float = 0.001,
+        **gains: float,
+    ) -> None:
+        """Build at ``(q, v)`` (default: the neutral configuration standing on the first
+        foot, at rest). Releases the GIL while the gains are designed."""
+    def set_reference(
+        self,
+        task: TaskName,
+        position: ArrayLike,
+        velocity: Optional[ArrayLike] = None,
+        acceleration: Optional[ArrayLike] = None,
+        foot: Optional[FrameRef] = None,
+    ) -> None:
+        """Set a task's reference for the next cycles (velocity, acceleration default 0)."""
+    def compute(self, q: ArrayLike, v: ArrayLike) -> Vector:
+        """One control cycle: the torques of ``actuated_dofs`` (GIL held; tens of µs)."""
+    def reset_references(self) -> None: ...
+    def reference(self, task: TaskName, foot: Optional[FrameRef] = None) -> Vector: ...
+    def initial_value(self, task: TaskName, foot: Optional[FrameRef] = None) -> Vector: ...
+    def task_error(self, task: TaskName, foot: Optional[FrameRef] = None) -> Vector:
+        """``x_ref − x`` at the last cycle's state."""
+    @property
+    def status(self) -> Dict[str, Any]:
+        """``allocation`` (``closed-form``, ``clarabel``, ``failed``), ``iterations``,
+        ``reduced_accuracy``, ``task_errors`` (name → norm), ``total_error``."""
+    @property
+    def tasks(self) -> List[str]: ...
+    @property
+    def actuated_dofs(self) -> List[int]: ...
+    @property
+    def kind(self) -> str: ...
+    @property
+    def feet(self) -> List[str]: ...
+    @property
+    def q0(self) -> Vector: ...
+    @property
+    def loop_design(self) -> Dict[str, float]:
+        """Sampling caps and the sampled loop's spectral radii (flight, stance)."""
+
+class Simulator:
+    """Rapier simulation of a robot on sole boxes over a ground that can break away."""
+
+    def __init__(
+        self,
+        model: Model,
+        feet: Sequence[str],
+        sole: Tuple[float, float],
+        q: Optional[ArrayLike] = None,
+        v: Optional[ArrayLike] = None,
+        dt: float = 0.001,
+        friction: float = 0.8,
+        substeps: int = 4,
+        ground_breaks_at: Optional[float] = None,
+        ground_drop: float = 0.0,
+        collision_shapes: bool = False,
+    ) -> None: ...
+    def step(self, tau: Optional[ArrayLike] = None) -> None:
+        """One step under ``tau``: nv generalized forces or one per actuated DoF."""
+    def set_state(self, q: ArrayLike, v: ArrayLike) -> None: ...
+    @property
+    def q(self) -> Vector: ...
+    @property
+    def v(self) -> Vector: ...
+    @property
+    def t(self) -> float: ...
+    @property
+    def dt(self) -> float: ...
+    @property
+    def ground_broken(self) -> bool: ...
+    @property
+    def ground_height(self) -> Optional[float]: ...
+    @property
+    def contacts(self) -> List[Dict[str, Any]]:
+        """Per contact body: ``body``, ``in_contact``, ``normal_force`` (N, world)."""
+    @property
+    def foot_forces(self) -> Vector:
+        """Vertical ground force on each foot, N."""
+
+def run_scenario(path: Path) -> Dict[str, np.ndarray]:
+    """Run a scenario file as ``saffron run`` does; its CSV's columns by name. Releases the
+    GIL while it simulates; a run that stops early raises ``RuntimeError``."""
+
+def robustness_trial(
+    scenario: Path,
+    controller: str = "rcf",
+    drop: float = 0.0,
+    seed: int = 2026,
+    trial: int = 0,
+    push: float = 0.1,
+    duration: Optional[float] = None,
+) -> Dict[str, Any]:
+    """One trial of ``saffron robustness`` (``--seed``, ``--push``, ``--duration``): keys
+    ``stands_again``, ``tilt_deg``, ``com_speed``, ``peak_force_ratio``, ``saturated_s``,
+    ``lowest_com``, ``settling_s``, ``criterion``. Releases the GIL while it simulates."""

@@ -11,6 +11,7 @@ else is converted). Outputs are new float64 arrays. Bad input raises ``ValueErro
 item; an internal error raises ``RuntimeError``.
 """
 
+import pathlib
 from os import PathLike
 from typing import Any, Dict, List, Literal, Mapping, Optional, Sequence, Tuple, Union
 
@@ -67,7 +68,7 @@ class Model:
     @property
     def name(self) -> str: ...
     @property
-    def path(self) -> str: ...
+    def path(self) -> pathlib.Path: ...
     @property
     def nq(self) -> int: ...
     @property
@@ -176,6 +177,9 @@ class WholeBodyController:
         """Set a task's reference for the next cycles (velocity, acceleration default 0)."""
     def compute(self, q: ArrayLike, v: ArrayLike) -> Vector:
         """One control cycle: the torques of ``actuated_dofs`` (GIL held; tens of µs)."""
+    def time_rust_cycles(self, q: ArrayLike, v: ArrayLike, cycles: int) -> List[float]:
+        """Benchmark helper: the time (ns) of each of ``cycles`` cycles at ``(q, v)`` run in a
+        Rust loop, without crossing the boundary."""
     def reset_references(self) -> None: ...
     def reference(self, task: TaskName, foot: Optional[FrameRef] = None) -> Vector: ...
     def initial_value(self, task: TaskName, foot: Optional[FrameRef] = None) -> Vector: ...

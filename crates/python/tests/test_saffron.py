@@ -12,6 +12,7 @@ import io
 import json
 import math
 import subprocess
+import sys
 import threading
 import time
 from pathlib import Path
@@ -390,3 +391,11 @@ def test_the_readme_example_runs_and_the_biped_stands(monkeypatch):
     assert sim.t == pytest.approx(1.0)
     assert abs(sim.q[2] - c.q0[2]) < 0.02
     assert namespace["M"].shape == (31, 31)
+
+
+def test_the_stubs_match_the_module():
+    pytest.importorskip("mypy")
+    out = subprocess.run(
+        [sys.executable, "-m", "mypy.stubtest", "saffron"], capture_output=True, text=True
+    )
+    assert out.returncode == 0, out.stdout + out.stderr

@@ -13,21 +13,45 @@ item; an internal error raises ``RuntimeError``.
 
 import pathlib
 from os import PathLike
-from typing import Any, Dict, List, Literal, Mapping, Optional, Sequence, Tuple, Union
+from typing import Any, Dict, List, Literal, Mapping, Optional, Sequence, Tuple, Union, final
 
 import numpy as np
 import numpy.typing as npt
 
 __version__: str
+__all__ = [
+    "Data",
+    "Frame",
+    "Joint",
+    "Model",
+    "Simulator",
+    "WholeBodyController",
+    "__version__",
+    "aba",
+    "center_of_mass",
+    "centroidal_momentum_matrix",
+    "com_jacobian",
+    "crba",
+    "frame_jacobian",
+    "frame_placement",
+    "gravity_torques",
+    "kinetic_energy",
+    "nonlinear_effects",
+    "rnea",
+    "robustness_trial",
+    "run_scenario",
+    "stand_on_ground",
+]
 
-ArrayLike = npt.ArrayLike
-Vector = npt.NDArray[np.float64]
-Matrix = npt.NDArray[np.float64]
-FrameRef = Union[str, int]
-Path = Union[str, "PathLike[str]"]
-ControllerKind = Literal["rcf", "absolute-com", "joint-impedance"]
-TaskName = Literal["com", "foot_position", "foot_orientation", "trunk", "posture"]
+_ArrayLike = npt.ArrayLike
+_Vector = npt.NDArray[np.float64]
+_Matrix = npt.NDArray[np.float64]
+_FrameRef = Union[str, int]
+_Path = Union[str, "PathLike[str]"]
+_ControllerKind = Literal["rcf", "absolute-com", "joint-impedance"]
+_TaskName = Literal["com", "foot_position", "foot_orientation", "trunk", "posture"]
 
+@final
 class Joint:
     """One joint: where its coordinates sit in ``q`` and ``v``."""
 
@@ -39,21 +63,24 @@ class Joint:
     nv: int
     parent: Optional[int]
 
+@final
 class Frame:
     """A frame: a link (also those merged through fixed joints) or a point on a body."""
 
     name: str
     body: Optional[int]
 
+@final
 class Data:
     """The buffers the algorithms of one model write; make it with ``Model.data()``."""
 
+@final
 class Model:
     """An immutable multibody model."""
 
     @staticmethod
     def from_urdf(
-        path: Path,
+        path: _Path,
         root: str = "free-flyer",
         locked_joints: Optional[Sequence[str]] = None,
         locked_angles: Optional[Mapping[str, float]] = None,
@@ -81,56 +108,57 @@ class Model:
     @property
     def total_mass(self) -> float: ...
     @property
-    def gravity(self) -> Vector: ...
+    def gravity(self) -> _Vector: ...
     def frame_id(self, name: str) -> Optional[int]: ...
     def joint_id(self, name: str) -> Optional[int]: ...
-    def neutral(self) -> Vector:
+    def neutral(self) -> _Vector:
         """Zero joints, identity base."""
-    def random_configuration(self, seed: int) -> Vector:
+    def random_configuration(self, seed: int) -> _Vector:
         """Joints uniform within their limits (±π where unbounded), free-flyer position in
         [-1, 1]³, a uniformly random unit quaternion; the same as the Rust
         ``random_configuration`` with ``StdRng::seed_from_u64(seed)``."""
-    def integrate(self, q: ArrayLike, v: ArrayLike, dt: float) -> Vector:
+    def integrate(self, q: _ArrayLike, v: _ArrayLike, dt: float) -> _Vector:
         """``q ⊕ v·dt``."""
     def data(self) -> Data: ...
 
-def crba(m: Model, d: Data, q: ArrayLike) -> Matrix:
+def crba(m: Model, d: Data, q: _ArrayLike) -> _Matrix:
     """Joint-space inertia matrix M(q), nv×nv."""
 
-def rnea(m: Model, d: Data, q: ArrayLike, v: ArrayLike, a: ArrayLike) -> Vector:
+def rnea(m: Model, d: Data, q: _ArrayLike, v: _ArrayLike, a: _ArrayLike) -> _Vector:
     """Inverse dynamics τ = M(q) a + h(q, v)."""
 
-def aba(m: Model, d: Data, q: ArrayLike, v: ArrayLike, tau: ArrayLike) -> Vector:
+def aba(m: Model, d: Data, q: _ArrayLike, v: _ArrayLike, tau: _ArrayLike) -> _Vector:
     """Forward dynamics: accelerations under the joint forces ``tau``."""
 
-def nonlinear_effects(m: Model, d: Data, q: ArrayLike, v: ArrayLike) -> Vector:
+def nonlinear_effects(m: Model, d: Data, q: _ArrayLike, v: _ArrayLike) -> _Vector:
     """Coriolis, centrifugal and gravity terms h(q, v)."""
 
-def gravity_torques(m: Model, d: Data, q: ArrayLike) -> Vector:
+def gravity_torques(m: Model, d: Data, q: _ArrayLike) -> _Vector:
     """Gravity torques g(q)."""
 
-def center_of_mass(m: Model, d: Data, q: ArrayLike) -> Vector:
+def center_of_mass(m: Model, d: Data, q: _ArrayLike) -> _Vector:
     """Centre of mass, world frame (3)."""
 
-def com_jacobian(m: Model, d: Data, q: ArrayLike) -> Matrix:
+def com_jacobian(m: Model, d: Data, q: _ArrayLike) -> _Matrix:
     """CoM Jacobian, 3×nv."""
 
-def frame_placement(m: Model, d: Data, q: ArrayLike, frame: FrameRef) -> Tuple[Matrix, Vector]:
+def frame_placement(m: Model, d: Data, q: _ArrayLike, frame: _FrameRef) -> Tuple[_Matrix, _Vector]:
     """``(R, p)``: the frame's rotation (3×3) and position (3) in the world."""
 
-def frame_jacobian(m: Model, d: Data, q: ArrayLike, frame: FrameRef) -> Matrix:
+def frame_jacobian(m: Model, d: Data, q: _ArrayLike, frame: _FrameRef) -> _Matrix:
     """Frame Jacobian, 6×nv, linear rows first, LOCAL_WORLD_ALIGNED."""
 
-def centroidal_momentum_matrix(m: Model, d: Data, q: ArrayLike) -> Matrix:
+def centroidal_momentum_matrix(m: Model, d: Data, q: _ArrayLike) -> _Matrix:
     """A_G, 6×nv, linear rows first, about the CoM, world axes."""
 
-def kinetic_energy(m: Model, d: Data, q: ArrayLike, v: ArrayLike) -> float:
+def kinetic_energy(m: Model, d: Data, q: _ArrayLike, v: _ArrayLike) -> float:
     """½ vᵀ M(q) v."""
 
-def stand_on_ground(m: Model, q: ArrayLike, stance: str) -> Vector:
+def stand_on_ground(m: Model, q: _ArrayLike, stance: str) -> _Vector:
     """``q`` turned and lowered so that the frame ``stance`` is level and the lowest body
     frame is on z = 0."""
 
+@final
 class WholeBodyController:
     """A whole-body controller (RCF by default) for your own loop.
 
@@ -151,39 +179,39 @@ class WholeBodyController:
     ``stiffness_cap``, ``gain_margin``.
     """
 
-    def __init__(
-        self,
+    def __new__(
+        cls,
         model: Model,
         feet: Sequence[str],
         sole: Tuple[float, float],
-        kind: ControllerKind = "rcf",
-        q: Optional[ArrayLike] = None,
-        v: Optional[ArrayLike] = None,
+        kind: _ControllerKind = "rcf",
+        q: Optional[_ArrayLike] = None,
+        v: Optional[_ArrayLike] = None,
         trunk: Optional[str] = None,
         friction: float = 0.8,
         dt: float = 0.001,
-        **gains: float,
-    ) -> None:
+        **gains_kw: float,
+    ) -> WholeBodyController:
         """Build at ``(q, v)`` (default: the neutral configuration standing on the first
         foot, at rest). Releases the GIL while the gains are designed."""
     def set_reference(
         self,
-        task: TaskName,
-        position: ArrayLike,
-        velocity: Optional[ArrayLike] = None,
-        acceleration: Optional[ArrayLike] = None,
-        foot: Optional[FrameRef] = None,
+        task: _TaskName,
+        position: _ArrayLike,
+        velocity: Optional[_ArrayLike] = None,
+        acceleration: Optional[_ArrayLike] = None,
+        foot: Optional[_FrameRef] = None,
     ) -> None:
         """Set a task's reference for the next cycles (velocity, acceleration default 0)."""
-    def compute(self, q: ArrayLike, v: ArrayLike) -> Vector:
+    def compute(self, q: _ArrayLike, v: _ArrayLike) -> _Vector:
         """One control cycle: the torques of ``actuated_dofs`` (GIL held; tens of µs)."""
-    def time_rust_cycles(self, q: ArrayLike, v: ArrayLike, cycles: int) -> List[float]:
+    def time_rust_cycles(self, q: _ArrayLike, v: _ArrayLike, cycles: int) -> List[float]:
         """Benchmark helper: the time (ns) of each of ``cycles`` cycles at ``(q, v)`` run in a
         Rust loop, without crossing the boundary."""
     def reset_references(self) -> None: ...
-    def reference(self, task: TaskName, foot: Optional[FrameRef] = None) -> Vector: ...
-    def initial_value(self, task: TaskName, foot: Optional[FrameRef] = None) -> Vector: ...
-    def task_error(self, task: TaskName, foot: Optional[FrameRef] = None) -> Vector:
+    def reference(self, task: _TaskName, foot: Optional[_FrameRef] = None) -> _Vector: ...
+    def initial_value(self, task: _TaskName, foot: Optional[_FrameRef] = None) -> _Vector: ...
+    def task_error(self, task: _TaskName, foot: Optional[_FrameRef] = None) -> _Vector:
         """``x_ref − x`` at the last cycle's state."""
     @property
     def status(self) -> Dict[str, Any]:
@@ -198,35 +226,36 @@ class WholeBodyController:
     @property
     def feet(self) -> List[str]: ...
     @property
-    def q0(self) -> Vector: ...
+    def q0(self) -> _Vector: ...
     @property
     def loop_design(self) -> Dict[str, float]:
         """Sampling caps and the sampled loop's spectral radii (flight, stance)."""
 
+@final
 class Simulator:
     """Rapier simulation of a robot on sole boxes over a ground that can break away."""
 
-    def __init__(
-        self,
+    def __new__(
+        cls,
         model: Model,
         feet: Sequence[str],
         sole: Tuple[float, float],
-        q: Optional[ArrayLike] = None,
-        v: Optional[ArrayLike] = None,
+        q: Optional[_ArrayLike] = None,
+        v: Optional[_ArrayLike] = None,
         dt: float = 0.001,
         friction: float = 0.8,
         substeps: int = 4,
         ground_breaks_at: Optional[float] = None,
         ground_drop: float = 0.0,
         collision_shapes: bool = False,
-    ) -> None: ...
-    def step(self, tau: Optional[ArrayLike] = None) -> None:
+    ) -> Simulator: ...
+    def step(self, tau: Optional[_ArrayLike] = None) -> None:
         """One step under ``tau``: nv generalized forces or one per actuated DoF."""
-    def set_state(self, q: ArrayLike, v: ArrayLike) -> None: ...
+    def set_state(self, q: _ArrayLike, v: _ArrayLike) -> None: ...
     @property
-    def q(self) -> Vector: ...
+    def q(self) -> _Vector: ...
     @property
-    def v(self) -> Vector: ...
+    def v(self) -> _Vector: ...
     @property
     def t(self) -> float: ...
     @property
@@ -239,15 +268,15 @@ class Simulator:
     def contacts(self) -> List[Dict[str, Any]]:
         """Per contact body: ``body``, ``in_contact``, ``normal_force`` (N, world)."""
     @property
-    def foot_forces(self) -> Vector:
+    def foot_forces(self) -> _Vector:
         """Vertical ground force on each foot, N."""
 
-def run_scenario(path: Path) -> Dict[str, np.ndarray]:
+def run_scenario(path: _Path) -> Dict[str, np.ndarray]:
     """Run a scenario file as ``saffron run`` does; its CSV's columns by name. Releases the
     GIL while it simulates; a run that stops early raises ``RuntimeError``."""
 
 def robustness_trial(
-    scenario: Path,
+    scenario: _Path,
     controller: str = "rcf",
     drop: float = 0.0,
     seed: int = 2026,

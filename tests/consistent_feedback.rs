@@ -68,10 +68,8 @@ fn consistent_feedback_is_exact_in_stance_and_positive_in_flight() {
         let na = inner.actuated.len();
         let mut torque = DVector::zeros(na);
         law.add_torque(
-            &model,
-            &data,
-            tasks,
-            contacts,
+            (&model, &data),
+            (tasks, contacts),
             &feedback,
             &inner.actuated,
             &mut torque,

@@ -98,10 +98,8 @@ impl ConsistentFeedback {
     /// independent.
     pub fn add_torque(
         &mut self,
-        model: &Model,
-        data: &Data,
-        tasks: &[TaskState],
-        contacts: &[TaskState],
+        (model, data): (&Model, &Data),
+        (tasks, contacts): (&[TaskState], &[TaskState]),
         feedback: &[DVector<f64>],
         actuated: &[usize],
         torque: &mut DVector<f64>,
@@ -246,7 +244,7 @@ fn solve_in_place(a: &mut DMatrix<f64>, b: &mut DVector<f64>) -> bool {
         let (pivot_row, pivot) = (k..n)
             .map(|r| (r, a[(r, k)].abs()))
             .fold((k, -1.0), |best, x| if x.1 > best.1 { x } else { best });
-        if !(pivot > 1e-12 * scale) {
+        if pivot.is_nan() || pivot <= 1e-12 * scale {
             return false;
         }
         if pivot_row != k {

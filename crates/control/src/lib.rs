@@ -9,6 +9,7 @@
 pub mod consistent_feedback;
 pub mod contact_detection;
 pub mod inverse_dynamics;
+pub mod reference;
 pub mod saff;
 pub mod sampled_loop;
 pub mod task_force;

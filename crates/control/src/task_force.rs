@@ -441,10 +441,8 @@ impl TaskForceController {
         if passive {
             self.consistent
                 .add_torque(
-                    model,
-                    data,
-                    &self.task_states,
-                    &self.contact_states,
+                    (model, data),
+                    (&self.task_states, &self.contact_states),
                     &self.feedback_k,
                     &self.actuated,
                     &mut self.feedback_torque,

@@ -474,7 +474,7 @@ fn gains(
         }
     }
     if let Some(bound) = table.max_flight_gain {
-        if !(bound >= 1.0) {
+        if bound.is_nan() || bound < 1.0 {
             return Err(err(format!(
                 "[controller] max_flight_gain = {bound} must be a bound ≥ 1"
             )));

@@ -4,7 +4,7 @@
 use crate::arrays::{vector, vector_out};
 use crate::errors::{guard, require_file, value_error};
 use crate::model::PyModel;
-use numpy::PyArray1;
+use numpy::{PyArray1, PyArrayMethods};
 use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
@@ -16,7 +16,7 @@ use saffron_sim::robustness::{Trials, CRITERION};
 use saffron_sim::saff_run::run_saff;
 use saffron_sim::scenario::SaffScenario;
 use saffron_sim::standing::{stand_on_ground, standing_simulator, StandingOptions};
-use saffron_sim::whole_body_run::run_whole_body;
+use saffron_sim::whole_body_run::{run_whole_body_with, setup};
 use saffron_sim::whole_body_scenario::{is_whole_body, WholeBodyScenario};
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -254,39 +254,56 @@ fn columns<'py>(py: Python<'py>, csv: &str) -> PyResult<Bound<'py, PyDict>> {
 type Stopped = Option<(String, f64)>;
 
 /// Runs a scenario file (SAFF or whole-body) as `saffron run` does and returns its CSV's
-/// columns by name. Releases the GIL while it simulates. A run that stops early raises
+/// columns by name; a whole-body run also returns `q`, its configurations (one row of `nq`
+/// per CSV row), to replay or analyse the motion. Releases the GIL while it simulates. A run that stops early raises
 /// `RuntimeError` with the CLI's message.
 #[pyfunction]
 fn run_scenario<'py>(py: Python<'py>, path: PathBuf) -> PyResult<Bound<'py, PyDict>> {
     require_file(&path)?;
     let name = path.display().to_string();
-    let result: Result<(Vec<u8>, Stopped), String> = guard(|| {
+    let result: Result<(Vec<u8>, Stopped, Configurations), String> = guard(|| {
         Ok(py.detach(|| {
             let text = std::fs::read_to_string(&path).map_err(|e| format!("{name}: {e}"))?;
             let mut csv = Vec::new();
             if is_whole_body(&text) {
                 let scenario = WholeBodyScenario::parse(&text, &path).map_err(|e| e.to_string())?;
-                let run = run_whole_body(&scenario).map_err(|e| format!("{name}: {e}"))?;
+                let setup = setup(&scenario).map_err(|e| format!("{name}: {e}"))?;
+                let mut q = Vec::new();
+                let run = run_whole_body_with(&scenario, &setup, |_, state, _| {
+                    q.extend_from_slice(state.as_slice())
+                })
+                .map_err(|e| format!("{name}: {e}"))?;
                 run.write_csv(&mut csv).map_err(|e| e.to_string())?;
                 let last = run.rows.last().map_or(0.0, |r| r.t);
-                Ok((csv, run.error.map(|e| (e, last))))
+                // One configuration per CSV row.
+                let nq = setup.model.nq;
+                q.truncate(run.rows.len() * nq);
+                Ok((csv, run.error.map(|e| (e, last)), Some((q, nq))))
             } else {
                 let scenario = SaffScenario::parse(&text, &path).map_err(|e| e.to_string())?;
                 let run = run_saff(&scenario).map_err(|e| format!("{name}: {e}"))?;
                 run.write_csv(&mut csv).map_err(|e| e.to_string())?;
                 let last = run.rows.last().map_or(0.0, |r| r.t);
-                Ok((csv, run.error.map(|e| (e, last))))
+                Ok((csv, run.error.map(|e| (e, last)), None))
             }
         }))
     })?;
-    let (csv, stopped) = result.map_err(value_error)?;
+    let (csv, stopped, configurations) = result.map_err(value_error)?;
     if let Some((e, t)) = stopped {
         return Err(PyRuntimeError::new_err(format!(
             "{name}: simulation stopped at t = {t} s: {e}"
         )));
     }
-    columns(py, &String::from_utf8_lossy(&csv))
+    let out = columns(py, &String::from_utf8_lossy(&csv))?;
+    if let Some((q, nq)) = configurations {
+        let rows = q.len() / nq.max(1);
+        out.set_item("q", PyArray1::from_slice(py, &q).reshape([rows, nq])?)?;
+    }
+    Ok(out)
 }
+
+/// A whole-body run's configurations `q`, one per CSV row, flattened, and `nq`.
+type Configurations = Option<(Vec<f64>, usize)>;
 
 /// One trial of `saffron robustness`: the scenario's fall under `controller` with the
 /// ground dropping `drop` m and the random perturbation of trial `trial` from `seed` (the

@@ -342,6 +342,19 @@ def test_run_scenario_returns_the_cli_csv_columns(tmp_path):
             assert [str(x).lower() for x in values] == [r[name].lower() for r in rows]
 
 
+def test_a_whole_body_run_returns_its_configurations():
+    scenario = REPO / "scenarios/biped_fall.toml"
+    columns = saffron.run_scenario(scenario)
+    q = columns["q"]
+    m = saffron.Model.from_urdf(REPO / "models/biped.urdf", root="free-flyer")
+    assert q.shape == (len(columns["t"]), m.nq)
+    d = m.data()
+    for k in [0, 999, 1250, len(q) - 1]:
+        com = saffron.center_of_mass(m, d, q[k])
+        expected = [columns["com_x"][k], columns["com_y"][k], columns["com_z"][k]]
+        assert np.abs(com - expected).max() < 1e-12
+
+
 @needs_cli
 def test_a_robustness_trial_equals_the_cli_trial(tmp_path):
     scenario = REPO / "scenarios/biped_fall.toml"

@@ -272,8 +272,9 @@ class Simulator:
         """Vertical ground force on each foot, N."""
 
 def run_scenario(path: _Path) -> Dict[str, np.ndarray]:
-    """Run a scenario file as ``saffron run`` does; its CSV's columns by name. Releases the
-    GIL while it simulates; a run that stops early raises ``RuntimeError``."""
+    """Run a scenario file as ``saffron run`` does; its CSV's columns by name, and for a
+    whole-body scenario ``"q"``: the configuration at each row, shape ``(rows, nq)``. Releases
+    the GIL while it simulates; a run that stops early raises ``RuntimeError``."""
 
 def robustness_trial(
     scenario: _Path,

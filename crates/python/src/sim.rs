@@ -12,11 +12,11 @@ use saffron_control::task_force::actuated_dofs;
 use saffron_multibody::Model;
 use saffron_sim::loop_controller::ControllerKind;
 use saffron_sim::rapier::{link_shapes_from_urdf, LinkShapeOptions, RapierSim};
-use saffron_sim::robustness::{Trials, CRITERION};
+use saffron_sim::robustness::{perturbation, Trials, CRITERION};
 use saffron_sim::saff_run::run_saff;
 use saffron_sim::scenario::SaffScenario;
 use saffron_sim::standing::{stand_on_ground, standing_simulator, StandingOptions};
-use saffron_sim::whole_body_run::run_whole_body;
+use saffron_sim::whole_body_run::{run_whole_body, setup};
 use saffron_sim::whole_body_scenario::{is_whole_body, WholeBodyScenario};
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -350,9 +350,58 @@ fn robustness_trial<'py>(
     Ok(out)
 }
 
+/// The initial state of trial `trial` of `saffron robustness` (``--seed``, ``--push``): the
+/// perturbation `robustness_trial` applies and the state it starts from, for running the same
+/// trial in another simulator. Keys `q_nominal` (the unperturbed standing configuration the
+/// controller's references come from), `q`, `v` (the perturbed initial state), `base_offset`,
+/// `base_velocity` (world, m and m/s) and `joint_offsets` (joint name → rad).
+#[pyfunction]
+#[pyo3(signature = (scenario, seed = 2026, trial = 0, push = 0.1))]
+fn trial_initial_state<'py>(
+    py: Python<'py>,
+    scenario: PathBuf,
+    seed: u64,
+    trial: usize,
+    push: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    require_file(&scenario)?;
+    let name = scenario.display().to_string();
+    if !push.is_finite() || push < 0.0 {
+        return Err(value_error(format!("push: {push} is not a speed ≥ 0")));
+    }
+    let mut base = WholeBodyScenario::load(&scenario).map_err(value_error)?;
+    let (perturbed, state) = guard(|| {
+        let nominal = setup(&base).map_err(|e| value_error(format!("{name}: {e}")))?;
+        let actuated = actuated_dofs(&nominal.model);
+        let joints: Vec<String> = nominal
+            .model
+            .joints
+            .iter()
+            .filter(|j| actuated.contains(&j.idx_v))
+            .map(|j| j.name.clone())
+            .collect();
+        base.perturbation = perturbation(seed, trial, &joints, push);
+        let state = setup(&base).map_err(|e| value_error(format!("{name}: {e}")))?;
+        Ok((base.perturbation.clone(), state))
+    })?;
+    let out = PyDict::new(py);
+    out.set_item("q_nominal", vector_out(py, state.q_nominal.as_slice()))?;
+    out.set_item("q", vector_out(py, state.q.as_slice()))?;
+    out.set_item("v", vector_out(py, state.v.as_slice()))?;
+    out.set_item("base_offset", vector_out(py, &perturbed.base_offset))?;
+    out.set_item("base_velocity", vector_out(py, &perturbed.base_velocity))?;
+    let offsets = PyDict::new(py);
+    for (joint, angle) in &perturbed.joint_offsets {
+        offsets.set_item(joint, angle)?;
+    }
+    out.set_item("joint_offsets", offsets)?;
+    Ok(out)
+}
+
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PySimulator>()?;
     m.add_function(wrap_pyfunction!(run_scenario, m)?)?;
     m.add_function(wrap_pyfunction!(robustness_trial, m)?)?;
+    m.add_function(wrap_pyfunction!(trial_initial_state, m)?)?;
     Ok(())
 }

@@ -32,6 +32,7 @@ from ._saffron import (
     robustness_trial,
     run_scenario,
     stand_on_ground,
+    trial_initial_state,
 )
 
 __all__ = [
@@ -56,4 +57,5 @@ __all__ = [
     "robustness_trial",
     "run_scenario",
     "stand_on_ground",
+    "trial_initial_state",
 ]

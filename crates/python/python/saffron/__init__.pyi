@@ -41,6 +41,7 @@ __all__ = [
     "robustness_trial",
     "run_scenario",
     "stand_on_ground",
+    "trial_initial_state",
 ]
 
 _ArrayLike = npt.ArrayLike
@@ -287,3 +288,14 @@ def robustness_trial(
     """One trial of ``saffron robustness`` (``--seed``, ``--push``, ``--duration``): keys
     ``stands_again``, ``tilt_deg``, ``com_speed``, ``peak_force_ratio``, ``saturated_s``,
     ``lowest_com``, ``settling_s``, ``criterion``. Releases the GIL while it simulates."""
+
+def trial_initial_state(
+    scenario: _Path,
+    seed: int = 2026,
+    trial: int = 0,
+    push: float = 0.1,
+) -> Dict[str, Any]:
+    """The perturbation of trial ``trial`` of ``saffron robustness`` and the state it starts
+    from: keys ``q_nominal`` (the unperturbed standing configuration, the controller's
+    references), ``q``, ``v`` (the perturbed initial state), ``base_offset``,
+    ``base_velocity`` (world) and ``joint_offsets`` (joint name → rad)."""

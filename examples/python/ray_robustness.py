@@ -27,8 +27,9 @@ import ray
 
 import saffron
 
-DEFAULT_DROPS = "0,0.2,0.4,0.6,0.8,1.0,1.2"
-DEFAULT_CONTROLLERS = "rcf,rcf-switching,inverse-dynamics,joint-impedance"
+#: Small defaults (16 trials, a few minutes on 2 cores); pass the CLI's for a full sweep.
+DEFAULT_DROPS = "0,0.4"
+DEFAULT_CONTROLLERS = "rcf,joint-impedance"
 HEADER = (
     "drop,trial,controller,stands_again,tilt_deg_last_s,com_speed_last_s,"
     "peak_force_over_weight,saturated_s,lowest_com_m,settling_s"
@@ -155,10 +156,10 @@ def run(scenario: str, drops: List[float], controllers: List[str], trials: int, 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("scenario")
+    ap.add_argument("scenario", nargs="?", default="scenarios/biped_fall.toml")
     ap.add_argument("--drops", default=DEFAULT_DROPS)
     ap.add_argument("--controllers", default=DEFAULT_CONTROLLERS)
-    ap.add_argument("--trials", type=int, default=20)
+    ap.add_argument("--trials", type=int, default=4)
     ap.add_argument("--seed", type=int, default=2026)
     ap.add_argument("--push", type=float, default=0.1)
     ap.add_argument("--duration", type=float)

@@ -95,7 +95,8 @@ def effort_limits(urdf: Path) -> Dict[str, float]:
 class MujocoWorld:
     """The scenario's robot, soles and breaking ground in MuJoCo."""
 
-    def __init__(self, sc: Scenario, model: saffron.Model, drop: float) -> None:
+    def __init__(self, sc: Scenario, model: saffron.Model, drop: float,
+                 timeconst: Optional[float] = None) -> None:
         spec = smj.urdf_spec(sc.urdf, fuse_static=True)
         spec.option.timestep = sc.dt
         spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
@@ -154,6 +155,10 @@ class MujocoWorld:
                 conaffinity=1,
                 friction=geom["friction"],
             )
+        if timeconst is not None:  # stiffer (or softer) contacts than MuJoCo's default 0.02 s
+            for body in spec.bodies:
+                for g in body.geoms:
+                    g.solref = [timeconst, 1.0]
         self.spec = spec
         self.mj = spec.compile()
         self.data = mujoco.MjData(self.mj)
@@ -247,6 +252,7 @@ def run_trial(
     push: float,
     duration: Optional[float] = None,
     rows_out: Optional[list] = None,
+    timeconst: Optional[float] = None,
 ) -> Outcome:
     model = saffron.Model.from_urdf(str(sc.urdf), root="free-flyer")
     d = model.data()
@@ -266,7 +272,7 @@ def run_trial(
         ctrl.set_reference("com", ctrl.initial_value("com") + delta)
         for i in range(len(feet)):
             ctrl.set_reference("foot_position", ctrl.initial_value("foot_position", foot=i) + delta, foot=i)
-    world = MujocoWorld(sc, model, drop)
+    world = MujocoWorld(sc, model, drop, timeconst)
     world.map.set_mujoco_state(world.data, q, v)
     mujoco.mj_forward(world.mj, world.data)
     actuated = ctrl.actuated_dofs
@@ -369,6 +375,9 @@ def main(argv=None) -> int:
     ap.add_argument("--duration", type=float, default=None)
     ap.add_argument("--no-rapier", action="store_true", help="skip the rapier column")
     ap.add_argument("--csv", type=Path)
+    ap.add_argument("--contact-timeconst", type=float, default=None,
+                    help="MuJoCo contact time constant, s (default MuJoCo's 0.02; at least 2 dt)")
+    ap.add_argument("--first-trial", type=int, default=0)
     args = ap.parse_args(argv)
     sc = Scenario.load(Path(args.scenario))
     controllers = args.controllers.split(",")
@@ -377,8 +386,9 @@ def main(argv=None) -> int:
     start = time.time()
     for controller in controllers:
         for drop in drops:
-            for trial in range(args.trials):
-                mj = run_trial(sc, controller, drop, args.seed, trial, args.push, args.duration)
+            for trial in range(args.first_trial, args.first_trial + args.trials):
+                mj = run_trial(sc, controller, drop, args.seed, trial, args.push, args.duration,
+                               timeconst=args.contact_timeconst)
                 row = dict(controller=controller, drop=drop, trial=trial, simulator="mujoco", **asdict(mj))
                 records.append(row)
                 print(f"{controller:16} drop {drop:.2f} trial {trial}: mujoco {'stands again' if mj.stands_again else 'does not   '} "

@@ -1,7 +1,7 @@
 //! Parsing and checking of command-line input: the root choice, CSV vectors, the model.
 
 use clap::Args;
-use nalgebra::{DVector, Vector3};
+use nalgebra::DVector;
 use saffron_multibody::{load_urdf_with, print_warnings, LoadOptions, Model, Root};
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -9,41 +9,7 @@ use std::path::Path;
 /// `fixed`, `free-flyer`, `prismatic-x|y|z`, `revolute-x|y|z`, or `prismatic:X,Y,Z` /
 /// `revolute:X,Y,Z` for any axis.
 pub fn parse_root(text: &str) -> Result<Root, String> {
-    let axis_of = |spec: &str| -> Result<Vector3<f64>, String> {
-        match spec {
-            "x" => Ok(Vector3::x()),
-            "y" => Ok(Vector3::y()),
-            "z" => Ok(Vector3::z()),
-            _ => {
-                let values = parse_csv("--root axis", spec)?;
-                match values.as_slice() {
-                    [x, y, z] => Ok(Vector3::new(*x, *y, *z)),
-                    _ => Err(format!("--root: axis '{spec}' needs three numbers")),
-                }
-            }
-        }
-    };
-    match text {
-        "fixed" => Ok(Root::Fixed),
-        "free-flyer" => Ok(Root::FreeFlyer),
-        _ => {
-            if let Some(axis) = text
-                .strip_prefix("prismatic-")
-                .or_else(|| text.strip_prefix("prismatic:"))
-            {
-                Ok(Root::Prismatic(axis_of(axis)?))
-            } else if let Some(axis) = text
-                .strip_prefix("revolute-")
-                .or_else(|| text.strip_prefix("revolute:"))
-            {
-                Ok(Root::Revolute(axis_of(axis)?))
-            } else {
-                Err(format!(
-                    "--root: '{text}' is not one of fixed, free-flyer, prismatic-x|y|z, revolute-x|y|z, prismatic:X,Y,Z, revolute:X,Y,Z"
-                ))
-            }
-        }
-    }
+    Root::parse(text, "--root")
 }
 
 /// Comma-separated numbers; names the flag and the offending entry on error.

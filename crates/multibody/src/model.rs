@@ -85,6 +85,62 @@ pub enum Root {
     Revolute(Vector3<f64>),
 }
 
+impl Root {
+    /// Parses a root as written on a command line or in a script: `fixed`, `free-flyer`,
+    /// `prismatic-x|y|z`, `revolute-x|y|z`, or `prismatic:X,Y,Z` / `revolute:X,Y,Z` for any
+    /// axis. Errors are one line starting with `flag` (the option's name as the user wrote it).
+    pub fn parse(text: &str, flag: &str) -> Result<Root, String> {
+        let axis_of = |spec: &str| -> Result<Vector3<f64>, String> {
+            match spec {
+                "x" => Ok(Vector3::x()),
+                "y" => Ok(Vector3::y()),
+                "z" => Ok(Vector3::z()),
+                _ => {
+                    let values = spec
+                        .split(',')
+                        .enumerate()
+                        .map(|(i, item)| {
+                            let item = item.trim();
+                            match item.parse::<f64>() {
+                                Ok(v) if v.is_finite() => Ok(v),
+                                Ok(_) => {
+                                    Err(format!("{flag} axis: entry {i} '{item}' is not finite"))
+                                }
+                                Err(_) => {
+                                    Err(format!("{flag} axis: entry {i} '{item}' is not a number"))
+                                }
+                            }
+                        })
+                        .collect::<Result<Vec<f64>, String>>()?;
+                    match values.as_slice() {
+                        [x, y, z] => Ok(Vector3::new(*x, *y, *z)),
+                        _ => Err(format!("{flag}: axis '{spec}' needs three numbers")),
+                    }
+                }
+            }
+        };
+        match text {
+            "fixed" => Ok(Root::Fixed),
+            "free-flyer" => Ok(Root::FreeFlyer),
+            _ => {
+                let axis = |prefix: &str| {
+                    text.strip_prefix(&format!("{prefix}-"))
+                        .or_else(|| text.strip_prefix(&format!("{prefix}:")))
+                };
+                if let Some(spec) = axis("prismatic") {
+                    Ok(Root::Prismatic(axis_of(spec)?))
+                } else if let Some(spec) = axis("revolute") {
+                    Ok(Root::Revolute(axis_of(spec)?))
+                } else {
+                    Err(format!(
+                        "{flag}: '{text}' is not one of fixed, free-flyer, prismatic-x|y|z, revolute-x|y|z, prismatic:X,Y,Z, revolute:X,Y,Z"
+                    ))
+                }
+            }
+        }
+    }
+}
+
 /// An immutable multibody model. Joints are ordered depth-first, so `parent < child`.
 #[derive(Clone, Debug)]
 pub struct Model {

@@ -2,7 +2,7 @@
 
 use crate::arrays::{matrix_out, vector, vector_out};
 use crate::errors::{guard, model_error, value_error};
-use nalgebra::{Matrix6xX, Vector3};
+use nalgebra::Matrix6xX;
 use numpy::{PyArray1, PyArray2};
 use pyo3::exceptions::PyUserWarning;
 use pyo3::prelude::*;
@@ -19,42 +19,7 @@ use std::sync::Arc;
 /// `fixed`, `free-flyer`, `prismatic-x|y|z`, `revolute-x|y|z`, or `prismatic:X,Y,Z` /
 /// `revolute:X,Y,Z` for any axis (the CLI's `--root`).
 pub fn parse_root(text: &str) -> Result<Root, String> {
-    let axis_of = |spec: &str| -> Result<Vector3<f64>, String> {
-        match spec {
-            "x" => Ok(Vector3::x()),
-            "y" => Ok(Vector3::y()),
-            "z" => Ok(Vector3::z()),
-            _ => {
-                let values: Result<Vec<f64>, _> =
-                    spec.split(',').map(|s| s.trim().parse::<f64>()).collect();
-                match values.as_deref() {
-                    Ok([x, y, z]) => Ok(Vector3::new(*x, *y, *z)),
-                    _ => Err(format!("root: axis '{spec}' needs three numbers")),
-                }
-            }
-        }
-    };
-    match text {
-        "fixed" => Ok(Root::Fixed),
-        "free-flyer" => Ok(Root::FreeFlyer),
-        _ => {
-            if let Some(axis) = text
-                .strip_prefix("prismatic-")
-                .or_else(|| text.strip_prefix("prismatic:"))
-            {
-                Ok(Root::Prismatic(axis_of(axis)?))
-            } else if let Some(axis) = text
-                .strip_prefix("revolute-")
-                .or_else(|| text.strip_prefix("revolute:"))
-            {
-                Ok(Root::Revolute(axis_of(axis)?))
-            } else {
-                Err(format!(
-                    "root: '{text}' is not one of fixed, free-flyer, prismatic-x|y|z, revolute-x|y|z, prismatic:X,Y,Z, revolute:X,Y,Z"
-                ))
-            }
-        }
-    }
+    Root::parse(text, "root")
 }
 
 /// One joint of a model: its name, type and where its coordinates sit in `q` and `v`.

@@ -110,24 +110,50 @@ pub fn link_shapes_from_urdf(
     model: &Model,
     options: &LinkShapeOptions,
 ) -> Result<LinkShapes, RapierError> {
-    let path = path.as_ref();
-    let urdf_error = |message: String| RapierError::Urdf {
-        path: path.display().to_string(),
-        message,
-    };
-    let text = std::fs::read_to_string(path).map_err(|e| urdf_error(e.to_string()))?;
-    let robot = parse_urdf(&text).map_err(urdf_error)?;
-    let urdf_dir = path.parent().unwrap_or(Path::new("."));
-    let mut package_path = options.package_path.clone();
-    if options.ros_package_path {
-        package_path.extend(ros_package_path());
+    let source = UrdfSource::read(path.as_ref(), options)?;
+    Ok(link_shapes_of(&source, model, options))
+}
+
+/// A parsed URDF with where its meshes are looked for: its directory, then the package path.
+struct UrdfSource<'a> {
+    robot: urdf_rs::Robot,
+    dir: &'a Path,
+    package_path: Vec<PathBuf>,
+}
+
+impl<'a> UrdfSource<'a> {
+    fn read(path: &'a Path, options: &LinkShapeOptions) -> Result<Self, RapierError> {
+        let urdf_error = |message: String| RapierError::Urdf {
+            path: path.display().to_string(),
+            message,
+        };
+        let text = std::fs::read_to_string(path).map_err(|e| urdf_error(e.to_string()))?;
+        let robot = parse_urdf(&text).map_err(urdf_error)?;
+        let mut package_path = options.package_path.clone();
+        if options.ros_package_path {
+            package_path.extend(ros_package_path());
+        }
+        Ok(UrdfSource {
+            robot,
+            dir: path.parent().unwrap_or(Path::new(".")),
+            package_path,
+        })
     }
+}
+
+/// [`link_shapes_from_urdf`] of an already parsed URDF.
+fn link_shapes_of(source: &UrdfSource, model: &Model, options: &LinkShapeOptions) -> LinkShapes {
+    let UrdfSource {
+        robot,
+        dir: urdf_dir,
+        package_path,
+    } = source;
     let mut skipped_meshes = Vec::new();
     let mut hulls = 0;
-    let (mut shapes, warnings) = urdf_collisions(&robot, model, &mut |mesh| match mesh_hull(
+    let (mut shapes, warnings) = urdf_collisions(robot, model, &mut |mesh| match mesh_hull(
         &mesh,
         urdf_dir,
-        &package_path,
+        package_path,
         options.max_hull_vertices,
     ) {
         Ok(shape) => {
@@ -153,13 +179,13 @@ pub fn link_shapes_from_urdf(
             }
         }
     }
-    Ok(LinkShapes {
+    LinkShapes {
         shapes,
         hulls,
         capsules,
         skipped_meshes,
         warnings,
-    })
+    }
 }
 
 /// A shape that draws a link: one of its URDF `<visual>` elements, or one of its body's
@@ -198,18 +224,8 @@ pub fn visual_shapes_from_urdf(
     model: &Model,
     options: &LinkShapeOptions,
 ) -> Result<VisualShapes, RapierError> {
-    let path = path.as_ref();
-    let urdf_error = |message: String| RapierError::Urdf {
-        path: path.display().to_string(),
-        message,
-    };
-    let text = std::fs::read_to_string(path).map_err(|e| urdf_error(e.to_string()))?;
-    let robot = parse_urdf(&text).map_err(urdf_error)?;
-    let urdf_dir = path.parent().unwrap_or(Path::new("."));
-    let mut package_path = options.package_path.clone();
-    if options.ros_package_path {
-        package_path.extend(ros_package_path());
-    }
+    let source = UrdfSource::read(path.as_ref(), options)?;
+    let (robot, urdf_dir, package_path) = (&source.robot, source.dir, &source.package_path);
     let mut skipped_meshes = Vec::new();
     let visuals = |link: &urdf_rs::Link| {
         link.visual
@@ -217,23 +233,19 @@ pub fn visual_shapes_from_urdf(
             .map(|v| (v.name.clone(), v.origin.clone(), v.geometry.clone()))
             .collect()
     };
-    let mut mesh = |mesh: MeshRef| match mesh_hull(
-        &mesh,
-        urdf_dir,
-        &package_path,
-        options.max_hull_vertices,
-    ) {
-        Ok(shape) => MeshShape::Built(shape),
-        Err(why) => {
-            skipped_meshes.push(SkippedMesh {
-                link: mesh.link.to_string(),
-                filename: mesh.filename.to_string(),
-                why,
-            });
-            MeshShape::Recorded
-        }
-    };
-    let (placed, warnings) = urdf_elements(&robot, model, "visual", &visuals, &mut mesh);
+    let mut mesh =
+        |mesh: MeshRef| match mesh_hull(&mesh, urdf_dir, package_path, options.max_hull_vertices) {
+            Ok(shape) => MeshShape::Built(shape),
+            Err(why) => {
+                skipped_meshes.push(SkippedMesh {
+                    link: mesh.link.to_string(),
+                    filename: mesh.filename.to_string(),
+                    why,
+                });
+                MeshShape::Recorded
+            }
+        };
+    let (placed, warnings) = urdf_elements(robot, model, "visual", &visuals, &mut mesh);
     let named: std::collections::HashMap<&str, [f64; 4]> = robot
         .materials
         .iter()
@@ -257,7 +269,7 @@ pub fn visual_shapes_from_urdf(
         })
         .collect();
     let drawn: Vec<Option<usize>> = shapes.iter().map(|s| s.shape.body).collect();
-    let stand_ins = link_shapes_from_urdf(path, model, options)?;
+    let stand_ins = link_shapes_of(&source, model, options);
     shapes.extend(
         stand_ins
             .shapes

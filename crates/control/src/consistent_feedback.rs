@@ -34,6 +34,7 @@
 
 use nalgebra::{DMatrix, DVector};
 use saffron_multibody::{cholesky, Data, Model};
+use saffron_tasks::mptc::dot;
 use saffron_tasks::TaskState;
 
 /// Buffers and the chosen tasks of the dynamically consistent feedback.
@@ -229,10 +230,6 @@ fn for_each_task_row(
             row += 1;
         }
     }
-}
-
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
 /// Solves `a x = b` in place (`b` becomes `x`, `a` is destroyed) by Gaussian elimination with

@@ -214,7 +214,8 @@ fn full_posture_dynamics(data: &Data, state: &mut TaskState) -> Result<(), TaskE
     Ok(())
 }
 
-fn dot(a: &[f64], b: &[f64]) -> f64 {
+/// Inner product of two slices, summed in order (the task dynamics' kernel).
+pub fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 

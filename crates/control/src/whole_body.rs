@@ -242,6 +242,12 @@ fn name_massless_joints(model: &Model, data: &Data, error: ControlError) -> Cont
     }
 }
 
+/// The tasks [`Feedback::Consistent`] applies to among the `n` tasks [`plan`] makes: the CoM
+/// (first) and the trunk orientation (before the posture, which is last).
+fn consistent_tasks(n: usize) -> [usize; 2] {
+    [0, n - 2]
+}
+
 /// Diagonal task inertias `λ_i = 1/(Λ⁻¹)_ii` of one task.
 fn row_inertias(inertia: &nalgebra::DMatrix<f64>, index: usize) -> Result<Vec<f64>, ControlError> {
     let mut inverse = inertia.clone();
@@ -467,7 +473,7 @@ impl WholeBodyController {
             torque_limits: Some(effort_limits(model)),
             contact: Some(config.contact),
             feedback: config.gains.feedback,
-            consistent_tasks: vec![0, plans.len() - 2],
+            consistent_tasks: consistent_tasks(plans.len()).to_vec(),
             max_flight_gain: config.gains.max_flight_gain,
         };
         let mut controller = TaskForceController::with_settings(
@@ -492,8 +498,7 @@ impl WholeBodyController {
             .collect::<Result<Vec<_>, _>>()?;
         if config.gains.feedback == Feedback::Consistent {
             // In flight the consistent law's rows act as if up to G_max times lighter.
-            let consistent = [0, row_inertia.len() - 2];
-            for &k in &consistent {
+            for k in consistent_tasks(row_inertia.len()) {
                 for lambda in &mut row_inertia[k] {
                     *lambda /= config.gains.max_flight_gain.max(1.0);
                 }

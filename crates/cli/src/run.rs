@@ -39,9 +39,10 @@ impl RunArgs {
         self.replay.is_some() || self.record.is_some()
     }
 
-    /// Refuses replay outputs that name the scenario file.
+    /// Refuses outputs (CSV, plot, replay, recording) that name the scenario file.
     fn check_outputs(&self) -> Result<(), CliError> {
-        for out in self.replay.iter().chain(&self.record) {
+        let outputs = [&self.csv, &self.plot, &self.replay, &self.record];
+        for out in outputs.into_iter().flatten() {
             crate::replay::not_an_input(out, &[&self.scenario]).map_err(CliError::Input)?;
         }
         Ok(())

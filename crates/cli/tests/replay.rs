@@ -244,7 +244,7 @@ fn bad_replay_input_exits_with_code_2_and_writes_nothing() {
     std::fs::copy(repo("scenarios/saff_fall.toml"), &scenario).unwrap();
     let before = std::fs::read_to_string(&scenario).unwrap();
     let s = scenario.to_str().unwrap();
-    for flag in ["--replay", "--record"] {
+    for flag in ["--csv", "--plot", "--replay", "--record"] {
         let result = saffron(&["run", s, flag, s]);
         let stderr = String::from_utf8_lossy(&result.stderr);
         assert_eq!(result.status.code(), Some(2), "{stderr}");

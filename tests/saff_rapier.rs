@@ -1,5 +1,5 @@
 //! The SAFF standing → falling → standing scenario in rapier agrees with the exact simulator,
-//! and the paper's stable/unstable verdicts hold there too (issue 4).
+//! and the paper's stable/unstable verdicts hold there too.
 //!
 //! Rapier differs by design: soft contacts (a ~0.1 mm penetration under the robot's weight), a
 //! torque held over each 1 ms step instead of continuous control, a landing resolved within one

@@ -1,7 +1,7 @@
-//! Whole-body torque allocation on the project's biped standing on both soles (issue 5,
-//! item 1): relative CoM-to-foot and foot-to-foot tasks plus a low-weight posture, the paper's
-//! contact estimate (eq. 13) for both 6D sole contacts estimated jointly, exact friction cones,
-//! centre-of-pressure rectangles and URDF torque limits, solved by `saffron-qp`.
+//! Whole-body torque allocation on the project's biped standing on both soles: relative
+//! CoM-to-foot and foot-to-foot tasks plus a low-weight posture, the paper's contact estimate
+//! (eq. 13) for both 6D sole contacts estimated jointly, the soles' contact wrench cones and
+//! URDF torque limits, solved by `saffron-qp`.
 
 mod common;
 

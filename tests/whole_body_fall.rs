@@ -1,4 +1,4 @@
-//! Issue 5, item 4: the project's biped in rapier loses the ground, falls and lands. Under
+//! The project's biped in rapier loses the ground, falls and lands. Under
 //! whole-body RCF the posture stays bounded in the fall, the torque limits hold and the robot
 //! stands again; under the absolute-CoM baseline (same QP, same contact estimate) the posture
 //! diverges in the fall.
@@ -8,6 +8,7 @@ mod common;
 use common::repo_path;
 use saffron::control::whole_body::WholeBodyKind;
 use saffron::sim::loop_controller::ControllerKind;
+use saffron::sim::robustness::{Trials, DEFAULT_PUSH};
 use saffron::sim::whole_body_run::{run_whole_body, WholeBodyRun};
 use saffron::sim::whole_body_scenario::WholeBodyScenario;
 
@@ -231,6 +232,25 @@ fn every_controller_kind_stands_on_firm_ground() {
             kind.name()
         );
         assert!(tilt < 5.0, "{}: tilt {tilt}°", kind.name());
+    }
+}
+
+/// The inverse-dynamics baseline from two of the benchmark's perturbed starts at drop 0 (soles
+/// tilted, feet up to 2 cm in the air, a push): in trial 1 its QP would twist a sole more
+/// than the sole's corners can hold without the yaw-moment bound; in trial 2 one foot lands
+/// 20 ms before the other, which a 10 ms detector declares lost.
+#[test]
+fn inverse_dynamics_stands_again_from_perturbed_starts() {
+    let base = WholeBodyScenario::load(&repo_path("scenarios/biped_fall.toml")).unwrap();
+    let kinds = [ControllerKind::InverseDynamics];
+    let trials = Trials::design(&base, "biped_fall.toml", &kinds).unwrap();
+    for index in [1, 2] {
+        let mut scenario = trials.scenario(0, 0.0, 2026, index, DEFAULT_PUSH);
+        scenario.duration = 3.0;
+        let run = run_whole_body(&scenario).unwrap();
+        assert!(run.error.is_none(), "trial {index}: {:?}", run.error);
+        let outcome = trials.judge(&run, &scenario);
+        assert!(outcome.stands_again, "trial {index}: {outcome:?}");
     }
 }
 

@@ -258,7 +258,7 @@ fn diverging_simulation_keeps_the_csv_up_to_the_failure() {
     }
 }
 
-/// A whole-body scenario (issue 5) around the project's biped, with `extra` appended.
+/// A whole-body scenario around the project's biped, with `extra` appended.
 fn whole_body(extra: &str, robot_extra: &str) -> String {
     format!(
         r#"

@@ -7,8 +7,9 @@
 //! the rigid contact `J_c v̇ + J̇_c v = −K_p e − K_d ė` (`e`: the foot's 6D pose error to its
 //! anchored reference, `ė = J_c v`; small Baumgarte gains, TSID's tutorial values
 //! `K_p = 10`, `K_d = 2√K_p` by default). Inequalities per active foot, in the foot frame:
-//! the exact friction cone `‖(f_x, f_y)‖ ≤ μ f_z` (so `f_z ≥ 0`) and the centre of pressure
-//! inside the sole, `|n_x| ≤ half_width f_z`, `|n_y| ≤ half_length f_z`; the URDF torque
+//! the exact friction cone `‖(f_x, f_y)‖ ≤ μ f_z` (so `f_z ≥ 0`), the centre of pressure
+//! inside the sole, `|n_x| ≤ half_width f_z`, `|n_y| ≤ half_length f_z`, and the yaw moment
+//! the sole's corners can hold ([`crate::contact_wrench`]); the URDF torque
 //! limits `|τ| ≤ τ_max`. Cost: weighted squared errors of the task accelerations
 //! `J v̇ + J̇ v − ẍ_des` with `ẍ_des = ẍ_ref + K_p (x_ref − x) + K_d (ẋ_ref − ẋ)`:
 //! CoM (world, 3D), trunk orientation (world, 3D), the pose of every *inactive* foot (world,
@@ -41,8 +42,10 @@
 //! foot frame. Pose errors are `e = [p − p_ref; log(R R_refᵀ)]` (world axes).
 //!
 //! With no active foot (flight) there are no contact rows: `v̇ = M⁻¹(Sᵀτ − h)` and the tasks
-//! are tracked with `τ` alone, as TSID does after removing its contacts.
+//! are tracked with `τ` alone, as TSID does after removing its contacts, except the CoM, whose
+//! acceleration in flight is gravity's whatever the torques: its rows get weight 0 there.
 
+use crate::contact_wrench::LINEAR_ROWS;
 use crate::task_force::{
     actuated_dofs, check_finite_inputs, effort_limits, ContactConstraints, ControlError,
 };
@@ -53,6 +56,10 @@ use saffron_multibody::{self as mb, cholesky, Data, Model};
 use saffron_qp::{Allocator, QpData, QpSettings, QpShape, QpStats, QpStatus};
 use saffron_tasks::mptc::invert_spd_in_place;
 use saffron_tasks::{update_dynamics, Task, TaskError, TaskState};
+
+/// How far below its place on the floor a foot that lost contact while another stands is
+/// sent, m ([`InverseDynamicsController::reanchor`]).
+pub const TOUCHDOWN_SEARCH_DEPTH: f64 = 0.01;
 
 /// Gains (acceleration units: `K_p` in 1/s², `K_d` in 1/s) and weights of the QP.
 #[derive(Clone, Debug, PartialEq)]
@@ -223,6 +230,25 @@ fn task_error(index: usize) -> impl Fn(TaskError) -> ControlError {
     move |source| ControlError::Task { index, source }
 }
 
+/// The nominal foot orientation `nominal` turned about the vertical to the heading of
+/// `current`: `R_z(ψ − ψ_nom) R_nom`, with each heading `ψ` the direction of the frame's x
+/// axis projected on the ground (its y axis when x is within 1e-6 of vertical). Nominal feet
+/// standing flat stay flat at any heading.
+fn levelled(nominal: &Matrix3<f64>, current: &Matrix3<f64>) -> Matrix3<f64> {
+    let heading = |r: &Matrix3<f64>| {
+        let (x, y) = (r.column(0), r.column(1));
+        if x.x.hypot(x.y) > 1e-6 {
+            x.y.atan2(x.x)
+        } else {
+            y.y.atan2(y.x) - std::f64::consts::FRAC_PI_2
+        }
+    };
+    let turn = heading(current) - heading(nominal);
+    let (sin, cos) = turn.sin_cos();
+    let yaw = Matrix3::new(cos, -sin, 0.0, sin, cos, 0.0, 0.0, 0.0, 1.0);
+    yaw * nominal
+}
+
 /// `e = [p − p_ref; log(R R_refᵀ)]`, world axes.
 fn pose_error(pose: &Se3, reference: &Se3) -> Vector6<f64> {
     let p = pose.translation - reference.translation;
@@ -353,7 +379,7 @@ impl InverseDynamicsController {
         let shape = QpShape {
             n: na,
             m: layout.rows,
-            inequalities: 4 * nf,
+            inequalities: LINEAR_ROWS * nf,
             cones: nf,
             bounds: true,
         };
@@ -436,27 +462,75 @@ impl InverseDynamicsController {
         Ok(())
     }
 
-    /// At touchdown: every foot reference becomes the foot's pose at `q`; the CoM reference
-    /// becomes the nominal CoM moved with the support, `c_nom + (p̄ − p̄_nom)`, where `p̄` is
-    /// the mean position of the active feet at `q` (of every foot when none is active) and
-    /// `p̄_nom` that of the same feet at construction: the CoM re-anchored horizontally over
-    /// the new support and at the nominal height above it. Its rate and acceleration are
-    /// zeroed; the trunk orientation and posture references are unchanged.
+    /// When the detected contacts change (touchdown or loss). Let `p̄` be the mean position
+    /// of the active feet at `q` (of every foot when none is active) and `p̄_nom` that of the
+    /// same feet at construction, `s = p̄ − p̄_nom` the support's displacement.
+    /// - An active foot's reference becomes its position at `q` with its nominal orientation
+    ///   turned to its heading at `q` ([`levelled`]): a sole that lands tilted is asked to lie
+    ///   flat, as it does on a flat floor, instead of being held on its edge by a rigid
+    ///   contact anchored tilted.
+    /// - An inactive foot, while another one stands, is sent back to its nominal place
+    ///   moved with the support and a little below the floor (`place_lost_feet`, every
+    ///   cycle), levelled the same way: a foot that lost the floor while the robot stands is
+    ///   put down beside the others. In flight (no foot active) each foot holds its pose at
+    ///   `q` until touchdown.
+    /// - The CoM reference becomes the nominal CoM moved with the support, `c_nom + s`: over
+    ///   the new support at the nominal height above it, rate and acceleration zero.
+    ///
+    /// The trunk orientation and posture references are unchanged.
     pub fn reanchor(&mut self, model: &Model, data: &mut Data, q: &[f64]) {
         mb::forward_kinematics_positions(model, data, q);
         mb::update_frame_placements(model, data);
         let any_active = self.active.iter().any(|&a| a);
+        for (i, &frame) in self.foot_frames.iter().enumerate() {
+            let pose = &data.o_m_f[frame];
+            let rotation = if any_active {
+                levelled(&self.foot_nominal[i].rotation, &pose.rotation)
+            } else {
+                pose.rotation
+            };
+            self.foot_references[i] = Se3 {
+                rotation,
+                translation: pose.translation,
+            };
+        }
+        self.place_lost_feet(data);
+        let shift = self.support_shift(data);
+        self.com_reference = [self.com_nominal + shift, Vector3::zeros(), Vector3::zeros()];
+    }
+
+    /// The support's displacement `s = p̄ − p̄_nom` at the placements in `data`: `p̄` the mean
+    /// position of the active feet (of every foot when none is active), `p̄_nom` that of the
+    /// same feet at construction.
+    fn support_shift(&self, data: &Data) -> Vector3<f64> {
+        let any_active = self.active.iter().any(|&a| a);
         let (mut now, mut nominal, mut count) = (Vector3::zeros(), Vector3::zeros(), 0.0);
         for (i, &frame) in self.foot_frames.iter().enumerate() {
-            self.foot_references[i] = data.o_m_f[frame];
             if self.active[i] || !any_active {
                 now += data.o_m_f[frame].translation;
                 nominal += self.foot_nominal[i].translation;
                 count += 1.0;
             }
         }
-        let shift = (now - nominal) / count;
-        self.com_reference = [self.com_nominal + shift, Vector3::zeros(), Vector3::zeros()];
+        (now - nominal) / count
+    }
+
+    /// While some foot stands, every inactive foot's reference position is its nominal place
+    /// moved with the support and [`TOUCHDOWN_SEARCH_DEPTH`] below it, `p_nom + s − d e_z`,
+    /// every cycle: the foot is brought down beside the stance foot until it presses on the
+    /// floor and the detector confirms the touchdown (a reference exactly at the floor holds
+    /// it a tracking error above it). In flight the references stay.
+    fn place_lost_feet(&mut self, data: &Data) {
+        if !self.active.iter().any(|&a| a) {
+            return;
+        }
+        let mut target = self.support_shift(data);
+        target.z -= TOUCHDOWN_SEARCH_DEPTH;
+        for i in 0..self.foot_frames.len() {
+            if !self.active[i] {
+                self.foot_references[i].translation = self.foot_nominal[i].translation + target;
+            }
+        }
     }
 
     /// Sets the CoM reference: position, velocity and acceleration (world).
@@ -538,6 +612,7 @@ impl InverseDynamicsController {
     ) -> Result<&DVector<f64>, ControlError> {
         self.check_state(model, q, v)?;
         update_dynamics(model, data, q, v);
+        self.place_lost_feet(data);
         self.update_tasks(model, data, q, v);
         self.eliminate_equalities(model, data)?;
         self.assemble_costs(data, v);
@@ -692,13 +767,17 @@ impl InverseDynamicsController {
                 xdd_ref[axis] + g.com_kp * (x_ref[axis] - x[axis]) + kd * (xd_ref[axis] - xd[axis]);
         }
         let desired = self.com_desired;
+        // In flight the CoM accelerates with gravity whatever the torques: its rows would only
+        // trade the reachable tasks against an unreachable one.
+        let standing = self.active.iter().any(|&a| a);
+        let com_weight = if standing { g.com_weight } else { 0.0 };
         task_rows(
             d,
             0,
             &self.com_state,
             0,
             desired.as_slice(),
-            g.com_weight,
+            com_weight,
             accel,
         );
         // Trunk orientation.
@@ -765,8 +844,8 @@ impl InverseDynamicsController {
         d.regularization = g.torque_weight;
     }
 
-    /// Friction cones and CoP rows of the active feet on `w(τ)`, in each foot's frame;
-    /// inactive feet get rows that always hold.
+    /// The contact wrench cones ([`crate::contact_wrench`]) of the active feet on `w(τ)`, in
+    /// each foot's frame; inactive feet get rows that always hold.
     fn assemble_constraints(&mut self, data: &Data) {
         let limits = self.contact;
         let block = &self.blocks[self.active.iter().filter(|&&a| a).count()];
@@ -775,54 +854,24 @@ impl InverseDynamicsController {
         let mut slot = 0;
         for (foot, &frame) in self.foot_frames.iter().enumerate() {
             if !self.active[foot] {
-                for row in 3 * foot..3 * foot + 3 {
-                    d.cone_matrix.row_mut(row).fill(0.0);
-                    d.cone_offset[row] = if row == 3 * foot { 1.0 } else { 0.0 };
-                }
-                for row in 4 * foot..4 * foot + 4 {
-                    d.g.row_mut(row).fill(0.0);
-                    d.h[row] = f64::INFINITY;
-                }
+                ContactConstraints::clear_rows(d, foot);
                 continue;
             }
             let rotation = data.o_m_f[frame].rotation;
-            // Component `axis` of the local force (linear) or moment, on τ_j or the offset.
-            let local = |linear: bool, axis: usize, column: Option<usize>| -> f64 {
-                let base = 6 * slot + if linear { 0 } else { 3 };
+            // Component `k` of the local wrench `[f; n]`, on τ_j or the offset.
+            let local = |k: usize, column: Option<usize>| -> f64 {
+                let base = 6 * slot + 3 * (k / 3);
                 (0..3)
                     .map(|r| {
                         let value = match column {
                             Some(j) => block.map[(base + r, j)],
                             None => block.offset[base + r],
                         };
-                        rotation[(r, axis)] * value
+                        rotation[(r, k % 3)] * value
                     })
                     .sum()
             };
-            let cone = [(2, limits.friction), (0, 1.0), (1, 1.0)];
-            for (k, &(axis, scale)) in cone.iter().enumerate() {
-                let row = 3 * foot + k;
-                for j in 0..na {
-                    d.cone_matrix[(row, j)] = scale * local(true, axis, Some(j));
-                }
-                d.cone_offset[row] = scale * local(true, axis, None);
-            }
-            // CoP: ±n_y ≤ L f_z, ±n_x ≤ W f_z.
-            let cop = [
-                (1, 1.0, limits.half_length),
-                (1, -1.0, limits.half_length),
-                (0, 1.0, limits.half_width),
-                (0, -1.0, limits.half_width),
-            ];
-            for (k, &(axis, sign, half)) in cop.iter().enumerate() {
-                let row = 4 * foot + k;
-                let coefficient =
-                    |column| sign * local(false, axis, column) - half * local(true, 2, column);
-                for j in 0..na {
-                    d.g[(row, j)] = coefficient(Some(j));
-                }
-                d.h[row] = -coefficient(None);
-            }
+            limits.write_rows(d, foot, na, local);
             slot += 1;
         }
     }

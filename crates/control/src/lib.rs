@@ -8,6 +8,7 @@
 
 pub mod consistent_feedback;
 pub mod contact_detection;
+pub mod contact_wrench;
 pub mod inverse_dynamics;
 pub mod reference;
 pub mod saff;

@@ -20,6 +20,7 @@
 //! RCF on an articulated robot needs; see [`Feedback::Passive`]).
 
 use crate::consistent_feedback::ConsistentFeedback;
+use crate::contact_wrench::LINEAR_ROWS;
 use nalgebra::{DMatrix, DVector};
 use saffron_multibody::{Data, JointKind, Model};
 use saffron_qp::{Allocator, QpData, QpSettings, QpShape, QpStatus};
@@ -225,9 +226,10 @@ impl AllocationSettings {
     }
 }
 
-/// Constraints on each planned 6D contact's estimated wrench, in the contact frame: an exact
-/// Coulomb cone `‖(f_x, f_y)‖ ≤ μ f_z` and the centre of pressure inside the sole rectangle
-/// `|x| ≤ half_length`, `|y| ≤ half_width` centred on the frame.
+/// A flat rectangular sole on the ground: friction `μ` and the rectangle `|x| ≤ half_length`,
+/// `|y| ≤ half_width` centred on the contact frame. The wrenches it can take (an exact
+/// Coulomb cone, the centre of pressure inside the sole, the yaw moment its corners can
+/// hold) are written as QP rows by [`crate::contact_wrench`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ContactConstraints {
     pub friction: f64,
@@ -288,7 +290,11 @@ impl TaskForceController {
         let shape = QpShape {
             n: nu,
             m,
-            inequalities: if constrained { 4 * contact_frames } else { 0 },
+            inequalities: if constrained {
+                LINEAR_ROWS * contact_frames
+            } else {
+                0
+            },
             cones: if constrained { contact_frames } else { 0 },
             bounds: settings.torque_limits.is_some(),
         };
@@ -540,8 +546,9 @@ impl TaskForceController {
         }
     }
 
-    /// Friction cones and CoP rows on the estimated contact wrenches `w = w₀ + B τ_j`
-    /// (`w₀ = T_c h − Λ_c J̇_c v`, `B = −T_c Sᵀ`), each rotated into its contact frame.
+    /// The contact wrench cones ([`crate::contact_wrench`]) on the estimated contact wrenches
+    /// `w = w₀ + B τ_j` (`w₀ = T_c h − Λ_c J̇_c v`, `B = −T_c Sᵀ`), each rotated into its
+    /// contact frame.
     fn assemble_contact_constraints(&mut self, data: &Data) {
         let Some(limits) = self.settings.contact else {
             return;
@@ -555,43 +562,20 @@ impl TaskForceController {
         let d = &mut self.qp_data;
         for (i, &frame) in frames.iter().enumerate() {
             let rotation = data.o_m_f[frame].rotation;
-            // Local wrench component `axis` of contact i: coefficients on τ_j and offset.
-            let local = |linear: bool, axis: usize, act: Option<usize>| -> f64 {
-                let base = 6 * i + if linear { 0 } else { 3 };
+            // Local wrench component `k` of contact i: coefficient on actuated τ_col, offset.
+            let local = |k: usize, column: Option<usize>| -> f64 {
+                let base = 6 * i + 3 * (k / 3);
                 (0..3)
                     .map(|r| {
-                        let value = match act {
-                            Some(dof) => -contact.pinv[(base + r, dof)],
+                        let value = match column {
+                            Some(col) => -contact.pinv[(base + r, self.actuated[col])],
                             None => contact.nonlinear_force[base + r],
                         };
-                        rotation[(r, axis)] * value
+                        rotation[(r, k % 3)] * value
                     })
                     .sum()
             };
-            // Rows as (coefficient on local force, on local torque) pairs.
-            let cone = [(2, limits.friction, true), (0, 1.0, true), (1, 1.0, true)];
-            for (k, &(axis, scale, linear)) in cone.iter().enumerate() {
-                let row = 3 * i + k;
-                for (col, &dof) in self.actuated.iter().enumerate() {
-                    d.cone_matrix[(row, col)] = scale * local(linear, axis, Some(dof));
-                }
-                d.cone_offset[row] = scale * local(linear, axis, None);
-            }
-            // CoP: ±n_y ≤ L f_z (x of the CoP is −n_y / f_z), ±n_x ≤ W f_z.
-            let cop = [
-                (1, 1.0, limits.half_length),
-                (1, -1.0, limits.half_length),
-                (0, 1.0, limits.half_width),
-                (0, -1.0, limits.half_width),
-            ];
-            for (k, &(axis, sign, half)) in cop.iter().enumerate() {
-                let row = 4 * i + k;
-                for (col, &dof) in self.actuated.iter().enumerate() {
-                    d.g[(row, col)] =
-                        sign * local(false, axis, Some(dof)) - half * local(true, 2, Some(dof));
-                }
-                d.h[row] = -(sign * local(false, axis, None) - half * local(true, 2, None));
-            }
+            limits.write_rows(d, i, self.actuated.len(), local);
         }
     }
 

@@ -4,6 +4,7 @@
 //! clarabel and keeps the cone, flight and re-anchoring, typed errors, and the cycle time.
 
 use nalgebra::{DMatrix, DVector, Matrix6xX, Vector3};
+use saffron_control::inverse_dynamics::TOUCHDOWN_SEARCH_DEPTH;
 use saffron_control::task_force::actuated_dofs;
 use saffron_control::{ControlError, InverseDynamicsController, InverseDynamicsGains};
 use saffron_multibody::spatial::Se3;
@@ -334,31 +335,71 @@ fn reanchoring_moves_the_feet_and_com_references_with_the_support() {
     let mut c = controller(&robot, &mut data);
     let [com0, _, _] = *c.com_reference();
     let trunk0 = *c.trunk_reference();
+    let nominal = placements(model, &robot.q);
     let shift = Vector3::new(0.3, -0.1, -0.2);
     let mut q = robot.q.clone();
     for axis in 0..3 {
         q[axis] += shift[axis];
     }
-    // The right foot turned by its ankle: only the active left foot anchors the CoM.
-    let right_ankle = model.joint_id("right_ankle_pitch_joint").unwrap();
-    q[model.joints[right_ankle].idx_q] += 0.05;
+    // Both feet tilted by their ankles; the right foot is in the air: only the active left
+    // foot anchors the CoM, and both are asked to lie flat.
+    for ankle in ["left_ankle_pitch_joint", "right_ankle_pitch_joint"] {
+        let j = model.joint_id(ankle).unwrap();
+        q[model.joints[j].idx_q] += 0.05;
+    }
     c.set_active_contacts(&[true, false]).unwrap();
     c.reanchor(model, &mut data, q.as_slice());
     let now = placements(model, &q);
-    for (i, foot) in robot.config.feet.iter().enumerate() {
-        let pose = now.o_m_f[model.frame_id(foot).unwrap()];
-        let reference = c.foot_references()[i];
-        assert!((reference.translation - pose.translation).amax() < 1e-12);
-        assert!((reference.rotation - pose.rotation).amax() < 1e-12);
+    let frames: Vec<usize> = robot
+        .config
+        .feet
+        .iter()
+        .map(|f| model.frame_id(f).unwrap())
+        .collect();
+    let (left, right) = (frames[0], frames[1]);
+    let references = c.foot_references();
+    // The stance foot where it is; the lost foot at its nominal place moved with the stance
+    // foot, the touchdown search depth below the floor.
+    let left_shift = now.o_m_f[left].translation - nominal.o_m_f[left].translation;
+    assert!((references[0].translation - now.o_m_f[left].translation).amax() < 1e-12);
+    let below = Vector3::new(0.0, 0.0, TOUCHDOWN_SEARCH_DEPTH);
+    let lost = nominal.o_m_f[right].translation + left_shift - below;
+    assert!((references[1].translation - lost).amax() < 1e-12);
+    // Pitch leaves the heading: both orientations are the nominal (flat) ones, not the tilt.
+    for (reference, &frame) in references.iter().zip(&frames) {
+        assert!((reference.rotation - nominal.o_m_f[frame].rotation).amax() < 1e-12);
+        assert!((reference.rotation - now.o_m_f[frame].rotation).amax() > 1e-3);
     }
     let [com, rate, acceleration] = *c.com_reference();
-    assert!(
-        (com - (com0 + shift)).amax() < 1e-12,
-        "{com} vs {}",
-        com0 + shift
-    );
+    let expected = com0 + left_shift;
+    assert!((com - expected).amax() < 1e-12, "{com} vs {expected}");
     assert_eq!((rate, acceleration), (Vector3::zeros(), Vector3::zeros()));
     assert_eq!(*c.trunk_reference(), trunk0);
+}
+
+#[test]
+fn a_turned_foot_is_levelled_at_its_own_heading() {
+    let robot = biped();
+    let model = &robot.model;
+    let mut data = Data::new(model);
+    let mut c = controller(&robot, &mut data);
+    let nominal = placements(model, &robot.q);
+    let mut q = robot.q.clone();
+    let left = model.frame_id(&robot.config.feet[0]).unwrap();
+    for (joint, angle) in [("left_hip_yaw_joint", 0.2), ("left_ankle_roll_joint", 0.04)] {
+        let j = model.joint_id(joint).unwrap();
+        q[model.joints[j].idx_q] += angle;
+    }
+    c.reanchor(model, &mut data, q.as_slice());
+    let now = placements(model, &q);
+    let reference = c.foot_references()[0].rotation;
+    // Flat: the nominal sole normal; turned: the foot's own heading on the ground.
+    let normal = nominal.o_m_f[left].rotation.column(2);
+    assert!((reference.column(2) - normal).amax() < 1e-12);
+    let heading = |r: &nalgebra::Matrix3<f64>| r[(1, 0)].atan2(r[(0, 0)]);
+    let (turned, was) = (heading(&now.o_m_f[left].rotation), heading(&reference));
+    assert!((turned - was).abs() < 1e-12, "{turned} vs {was}");
+    assert!((heading(&nominal.o_m_f[left].rotation) - was).abs() > 0.1);
 }
 
 #[test]

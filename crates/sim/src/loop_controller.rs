@@ -11,7 +11,7 @@
 //!
 //! The switching controllers read the ground's normal force on each foot body (what a foot's
 //! force sensor measures) through a [`ContactDetector`] (threshold 5 % of the weight per foot,
-//! a 10 ms confirmation delay).
+//! a [`DETECTION_DELAY`] confirmation delay).
 
 use nalgebra::{DVector, Vector3};
 use saffron_control::whole_body::{
@@ -23,8 +23,12 @@ use saffron_control::{
 use saffron_multibody::{Data, Model};
 use saffron_qp::QpStatus;
 
-/// Confirmation delay of the contact detector, s.
-pub const DETECTION_DELAY: f64 = 0.010;
+/// Confirmation delay of the contact detector, s: the baselines' tuned value. The rule is
+/// the shortest delay of 10, 20 and 30 ms with which `inverse-dynamics` stands again in
+/// ≥ 95 % of the benchmark's perturbed trials at drop 0: with 10 ms (the detector's
+/// default) 18 of 20, a foot that starts in the air is declared lost before it lands; with
+/// 20 ms 20 of 20. `rcf-switching` uses the same detection.
+pub const DETECTION_DELAY: f64 = 0.020;
 
 /// Which controller closes the loop.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]

@@ -1,0 +1,206 @@
+//! The wrenches a flat rectangular sole can take from the ground, as QP rows: the contact
+//! wrench cone of a rectangle (Caron, Pham, Nakamura, "Stability of surface contacts for
+//! humanoid robots: closed-form formulae of the contact wrench cone for rectangular support
+//! areas", ICRA 2015), with the friction of the resultant force kept as an exact cone.
+//!
+//! In the contact frame, with the local wrench `[f; n]` at the sole centre, half-length `X`
+//! (along x), half-width `Y` and friction `μ`:
+//! - Coulomb friction on the resultant: `‖(f_x, f_y)‖ ≤ μ f_z` (so `f_z ≥ 0`), one
+//!   second-order cone;
+//! - the centre of pressure inside the sole: `|n_y| ≤ X f_z`, `|n_x| ≤ Y f_z`;
+//! - the yaw moment between its bounds, `τ_min ≤ n_z ≤ τ_max`, with
+//!   `τ_min = −μ(X+Y) f_z + |Y f_x − μ n_x| + |X f_y − μ n_y|` and
+//!   `τ_max = μ(X+Y) f_z − |Y f_x + μ n_x| − |X f_y + μ n_y|`: what the sole's corners can
+//!   resist by friction (forces in friction pyramids at the four corners). Without it a QP
+//!   may ask a sole for a twist it cannot take: on the biped, 150 N·m about the vertical
+//!   with 250 N of normal force, where the corners hold at most 0.8 · 0.16 · 250 = 32 N·m.
+//!
+//! Each row is a fixed combination of the six local wrench components, written here once
+//! for every allocation that constrains sole wrenches.
+
+use crate::task_force::ContactConstraints;
+use saffron_qp::QpData;
+
+/// Linear rows per contact: four for the centre of pressure, eight for the yaw moment.
+pub const LINEAR_ROWS: usize = 12;
+
+/// Rows of the friction cone per contact, `(t, x, y)` with `‖(x, y)‖ ≤ t`.
+pub const CONE_ROWS: usize = 3;
+
+/// Coefficients of one row on the local wrench `[f_x, f_y, f_z, n_x, n_y, n_z]`.
+pub type WrenchRow = [f64; 6];
+
+impl ContactConstraints {
+    /// The friction cone's rows `(μ f_z, f_x, f_y)`.
+    pub fn cone_rows(&self) -> [WrenchRow; CONE_ROWS] {
+        let mu = self.friction;
+        [
+            [0.0, 0.0, mu, 0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0, 0.0, 0.0, 0.0],
+        ]
+    }
+
+    /// The rows `r` with `r · [f; n] ≤ 0`: the centre of pressure, then the yaw moment's
+    /// lower and upper bounds with each absolute value expanded into its two signs.
+    pub fn linear_rows(&self) -> [WrenchRow; LINEAR_ROWS] {
+        let (x, y, mu) = (self.half_length, self.half_width, self.friction);
+        let torsion = -mu * (x + y);
+        let mut rows = [[0.0; 6]; LINEAR_ROWS];
+        for (k, sign) in [1.0, -1.0].into_iter().enumerate() {
+            rows[k] = [0.0, 0.0, -x, 0.0, sign, 0.0];
+            rows[2 + k] = [0.0, 0.0, -y, sign, 0.0, 0.0];
+        }
+        let signs = [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)];
+        for (k, (s1, s2)) in signs.into_iter().enumerate() {
+            // −n_z ≤ −τ_min and n_z ≤ τ_max, one sign pattern of the absolute values each.
+            rows[4 + k] = [s1 * y, s2 * x, torsion, -s1 * mu, -s2 * mu, -1.0];
+            rows[8 + k] = [s1 * y, s2 * x, torsion, s1 * mu, s2 * mu, 1.0];
+        }
+        rows
+    }
+
+    /// Writes contact `contact`'s rows into `d`: cone rows from `CONE_ROWS · contact`, linear
+    /// rows from `LINEAR_ROWS · contact`, for a local wrench affine in the `n` QP variables:
+    /// `local(k, Some(j))` is component `k` of `[f; n]`'s coefficient on variable `j`,
+    /// `local(k, None)` its constant part.
+    pub fn write_rows(
+        &self,
+        d: &mut QpData,
+        contact: usize,
+        n: usize,
+        local: impl Fn(usize, Option<usize>) -> f64,
+    ) {
+        let combine = |row: &WrenchRow, column: Option<usize>| -> f64 {
+            (0..6)
+                .filter(|&k| row[k] != 0.0)
+                .map(|k| row[k] * local(k, column))
+                .sum()
+        };
+        for (k, row) in self.cone_rows().iter().enumerate() {
+            let r = CONE_ROWS * contact + k;
+            for j in 0..n {
+                d.cone_matrix[(r, j)] = combine(row, Some(j));
+            }
+            d.cone_offset[r] = combine(row, None);
+        }
+        for (k, row) in self.linear_rows().iter().enumerate() {
+            let r = LINEAR_ROWS * contact + k;
+            for j in 0..n {
+                d.g[(r, j)] = combine(row, Some(j));
+            }
+            d.h[r] = -combine(row, None);
+        }
+    }
+
+    /// Disables contact `contact`'s rows in `d` (a foot that is not in contact): the cone
+    /// becomes `(1, 0, 0)`, the linear rows `+∞` bounds.
+    pub fn clear_rows(d: &mut QpData, contact: usize) {
+        for k in 0..CONE_ROWS {
+            let r = CONE_ROWS * contact + k;
+            d.cone_matrix.row_mut(r).fill(0.0);
+            d.cone_offset[r] = if k == 0 { 1.0 } else { 0.0 };
+        }
+        for k in 0..LINEAR_ROWS {
+            let r = LINEAR_ROWS * contact + k;
+            d.g.row_mut(r).fill(0.0);
+            d.h[r] = f64::INFINITY;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::rngs::StdRng;
+    use rand::{Rng, SeedableRng};
+
+    const SOLE: ContactConstraints = ContactConstraints {
+        friction: 0.8,
+        half_length: 0.1,
+        half_width: 0.06,
+    };
+
+    /// The wrench at the sole centre of forces `f[i]` at the sole's four corners.
+    fn corner_wrench(forces: &[[f64; 3]; 4]) -> WrenchRow {
+        let (x, y) = (SOLE.half_length, SOLE.half_width);
+        let corners = [(x, y), (x, -y), (-x, y), (-x, -y)];
+        let mut w = [0.0; 6];
+        for (&(px, py), f) in corners.iter().zip(forces) {
+            w[0] += f[0];
+            w[1] += f[1];
+            w[2] += f[2];
+            w[3] += py * f[2];
+            w[4] += -px * f[2];
+            w[5] += px * f[1] - py * f[0];
+        }
+        w
+    }
+
+    fn value(row: &WrenchRow, w: &WrenchRow) -> f64 {
+        row.iter().zip(w).map(|(r, w)| r * w).sum()
+    }
+
+    #[test]
+    fn every_corner_force_distribution_satisfies_the_rows() {
+        let mut rng = StdRng::seed_from_u64(7);
+        let mu = SOLE.friction;
+        for _ in 0..20_000 {
+            let mut forces = [[0.0; 3]; 4];
+            for f in &mut forces {
+                let fz: f64 = rng.random_range(0.0..100.0);
+                *f = [
+                    rng.random_range(-mu..mu) * fz,
+                    rng.random_range(-mu..mu) * fz,
+                    fz,
+                ];
+            }
+            let w = corner_wrench(&forces);
+            for row in SOLE.linear_rows() {
+                assert!(value(&row, &w) <= 1e-9, "{row:?} on {w:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_yaw_bound_is_reached_and_a_larger_twist_is_refused() {
+        // Pure torsion: each corner pushes μ f_z/4 along x and along y, the most a pyramid
+        // allows, all turning the same way: n_z = μ (X + Y) f_z.
+        let (x, y, mu, fz) = (SOLE.half_length, SOLE.half_width, SOLE.friction, 100.0);
+        let share = fz / 4.0;
+        let corners = [(x, y), (x, -y), (-x, y), (-x, -y)];
+        let mut forces = [[0.0; 3]; 4];
+        for (f, &(px, py)) in forces.iter_mut().zip(&corners) {
+            *f = [-py.signum() * mu * share, px.signum() * mu * share, share];
+        }
+        let w = corner_wrench(&forces);
+        assert!((w[5] - mu * (x + y) * fz).abs() < 1e-9);
+        let worst = SOLE
+            .linear_rows()
+            .iter()
+            .map(|r| value(r, &w))
+            .fold(f64::NEG_INFINITY, f64::max);
+        assert!(worst.abs() < 1e-9, "the bound is tight: {worst}");
+        let mut twisted = w;
+        twisted[5] *= 1.01;
+        assert!(SOLE.linear_rows().iter().any(|r| value(r, &twisted) > 0.0));
+        twisted[5] = -twisted[5];
+        assert!(SOLE.linear_rows().iter().any(|r| value(r, &twisted) > 0.0));
+    }
+
+    #[test]
+    fn the_centre_of_pressure_rows_bound_the_sole() {
+        // All the normal force at the front edge: n_y = −X f_z, on the bound; beyond, refused.
+        let fz = 50.0;
+        let mut w = [0.0, 0.0, fz, 0.0, -SOLE.half_length * fz, 0.0];
+        let worst = |w: &WrenchRow| {
+            SOLE.linear_rows()
+                .iter()
+                .map(|r| value(r, w))
+                .fold(f64::NEG_INFINITY, f64::max)
+        };
+        assert!(worst(&w).abs() < 1e-9);
+        w[4] *= 1.01;
+        assert!(worst(&w) > 0.0);
+    }
+}

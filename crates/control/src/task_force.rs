@@ -172,6 +172,8 @@ pub struct TaskForceController {
     settings: AllocationSettings,
     /// `T_k J_cᵀ` of one task row, and the generalized-force row of one input.
     row_contact: DVector<f64>,
+    /// The DoFs where each stacked contact row of `J_c` can be non-zero ([`Task::row_supports`]).
+    contact_supports: Vec<Vec<usize>>,
     /// Inputs `u = [τ_j; w]` and the commanded joint torques `τ_j` (the first part of `u`).
     u: DVector<f64>,
     torques: DVector<f64>,
@@ -284,6 +286,10 @@ impl TaskForceController {
                 0
             };
         let contact_frames = contact_frame_count(&contacts);
+        let contact_supports = contacts
+            .iter()
+            .flat_map(|c| c.row_supports(model))
+            .collect();
         let constrained = settings.contact.is_some() && allocation == Allocation::ContactEstimate;
         let shape = QpShape {
             n: nu,
@@ -336,6 +342,7 @@ impl TaskForceController {
             status: QpStatus::Unconstrained,
             settings,
             row_contact: DVector::zeros(nc),
+            contact_supports,
             u: DVector::zeros(nu),
             torques: DVector::zeros(actuated.len()),
             feedback_torque: DVector::zeros(nu),
@@ -506,7 +513,13 @@ impl TaskForceController {
         let mut row = 0;
         for state in &self.task_states {
             for r in 0..state.x.len() {
-                contact_coupling(state, r, &self.contact_states, &mut self.row_contact);
+                contact_coupling(
+                    state,
+                    r,
+                    &self.contact_states,
+                    &self.contact_supports,
+                    &mut self.row_contact,
+                );
                 let column = &mut self.a_t.as_mut_slice()[row * nu..(row + 1) * nu];
                 self.c[row] = fill_row(
                     self.allocation,
@@ -617,15 +630,44 @@ fn contact_frame_count(contacts: &[Task]) -> usize {
         .sum()
 }
 
-/// `T_k J_cᵀ` for row `r` of task `k`, over all contacts.
-fn contact_coupling(state: &TaskState, r: usize, contacts: &[TaskState], out: &mut DVector<f64>) {
+/// `T_k J_cᵀ` for row `r` of task `k`, over all contacts: one inner product per contact row,
+/// over that row's support (`supports`, stacked like the rows) only — the terms left out are
+/// products with structural zeros of `J_c`, so the sum is the full one's.
+fn contact_coupling(
+    state: &TaskState,
+    r: usize,
+    contacts: &[TaskState],
+    supports: &[Vec<usize>],
+    out: &mut DVector<f64>,
+) {
     let nv = state.pinv_t.nrows();
     let t = &state.pinv_t.as_slice()[r * nv..(r + 1) * nv];
-    let mut col = 0;
-    for contact in contacts {
-        for jc in contact.jacobian_t.as_slice().chunks_exact(nv) {
-            out[col] = t.iter().zip(jc).map(|(a, b)| a * b).sum();
-            col += 1;
+    let rows = contacts
+        .iter()
+        .flat_map(|contact| contact.jacobian_t.as_slice().chunks_exact(nv));
+    for ((value, jc), support) in out.iter_mut().zip(rows).zip(supports) {
+        *value = support.iter().map(|&i| t[i] * jc[i]).sum();
+    }
+}
+
+/// `column −= Σ_s w_s b_s` over the columns `b_s` of `b` (`column.len()` rows each), the terms
+/// subtracted in order of `s` for every entry, four columns of `b` per pass over `column`.
+fn subtract_combination(column: &mut [f64], weights: &[f64], b: &[f64]) {
+    let n = column.len();
+    let groups = weights.len() / 4;
+    for g in 0..groups {
+        let w = &weights[4 * g..4 * g + 4];
+        let b = &b[4 * g * n..(4 * g + 4) * n];
+        let (b0, rest) = b.split_at(n);
+        let (b1, rest) = rest.split_at(n);
+        let (b2, b3) = rest.split_at(n);
+        for ((((a, &x0), &x1), &x2), &x3) in column.iter_mut().zip(b0).zip(b1).zip(b2).zip(b3) {
+            *a = *a - w[0] * x0 - w[1] * x1 - w[2] * x2 - w[3] * x3;
+        }
+    }
+    for (s, &w) in weights.iter().enumerate().skip(4 * groups) {
+        for (a, &x) in column.iter_mut().zip(&b[s * n..(s + 1) * n]) {
+            *a -= w * x;
         }
     }
 }
@@ -651,19 +693,17 @@ fn fill_row(
     match allocation {
         Allocation::ContactEstimate => {
             // A = T_k Sᵀ − (T_k J_cᵀ) T_c Sᵀ,  c = (T_k J_cᵀ) (T_c h − Λ_c J̇_c v).
-            let na = actuated.len();
             let mut offset = 0.0;
             let nonlinear = contacts.iter().flat_map(|c| c.nonlinear_force.iter());
-            for ((&weight, &h_s), b) in coupling
-                .iter()
-                .zip(nonlinear)
-                .zip(contact_b_t.as_slice().chunks_exact(na))
-            {
+            for (&weight, &h_s) in coupling.iter().zip(nonlinear) {
                 offset += weight * h_s;
-                for (a, &b) in column.iter_mut().zip(b) {
-                    *a -= weight * b;
-                }
             }
+            let na = actuated.len();
+            subtract_combination(
+                &mut column[..na],
+                coupling.as_slice(),
+                contact_b_t.as_slice(),
+            );
             offset
         }
         Allocation::PseudoControl => {

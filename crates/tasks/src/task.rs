@@ -179,6 +179,31 @@ impl Task {
         })
     }
 
+    /// The DoFs where each row of the task Jacobian can be non-zero, ascending, one list per
+    /// row: for a frame's motion or position, the frame body's support (its DoFs and their
+    /// ancestors, the non-zero columns of [`mb::frame_jacobian`]); all DoFs for the other
+    /// kinds. Products with a Jacobian row then run over its support only (the tree's
+    /// branch-induced sparsity, Featherstone, *RBDA* §6.5).
+    pub fn row_supports(&self, model: &Model) -> Vec<Vec<usize>> {
+        let frame_support = |frame: usize| -> Vec<usize> {
+            let Some(body) = model.frames[frame].body else {
+                return Vec::new();
+            };
+            let joint = &model.joints[body];
+            let mut dofs: Vec<usize> = model.dof_support(joint.idx_v + joint.nv() - 1).collect();
+            dofs.reverse();
+            dofs
+        };
+        match &self.kind {
+            TaskKind::FrameMotions { frames } => frames
+                .iter()
+                .flat_map(|&frame| std::iter::repeat_n(frame_support(frame), 6))
+                .collect(),
+            TaskKind::FramePosition { frame } => vec![frame_support(*frame); self.dim()],
+            _ => vec![(0..model.nv).collect(); self.dim()],
+        }
+    }
+
     /// Dimension of the task coordinate.
     pub fn dim(&self) -> usize {
         match &self.kind {

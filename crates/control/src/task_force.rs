@@ -24,7 +24,8 @@ use nalgebra::{DMatrix, DVector};
 use saffron_multibody::{Data, JointKind, Model};
 use saffron_qp::{Allocator, QpData, QpSettings, QpShape, QpStatus};
 use saffron_tasks::mptc::{
-    desired_task_force, feedback_task_force, feedforward_task_force, lyapunov, update_task_dynamics,
+    desired_task_force, feedback_task_force, feedforward_task_force, gathered_dots, lyapunov,
+    update_task_dynamics,
 };
 use saffron_tasks::{
     update_dynamics, Task, TaskError, TaskGains, TaskKind, TaskReference, TaskState,
@@ -172,8 +173,10 @@ pub struct TaskForceController {
     settings: AllocationSettings,
     /// `T_k J_cᵀ` of one task row, and the generalized-force row of one input.
     row_contact: DVector<f64>,
-    /// The DoFs where each stacked contact row of `J_c` can be non-zero ([`Task::row_supports`]).
+    /// The DoFs where each stacked contact row of `J_c` can be non-zero ([`Task::row_supports`]),
+    /// and how many rows from each on (up to four, within its contact) share that support.
     contact_supports: Vec<Vec<usize>>,
+    contact_runs: Vec<usize>,
     /// Inputs `u = [τ_j; w]` and the commanded joint torques `τ_j` (the first part of `u`).
     u: DVector<f64>,
     torques: DVector<f64>,
@@ -286,10 +289,11 @@ impl TaskForceController {
                 0
             };
         let contact_frames = contact_frame_count(&contacts);
-        let contact_supports = contacts
+        let contact_supports: Vec<Vec<usize>> = contacts
             .iter()
             .flat_map(|c| c.row_supports(model))
             .collect();
+        let contact_runs = same_support_runs(&contacts, &contact_supports);
         let constrained = settings.contact.is_some() && allocation == Allocation::ContactEstimate;
         let shape = QpShape {
             n: nu,
@@ -343,6 +347,7 @@ impl TaskForceController {
             settings,
             row_contact: DVector::zeros(nc),
             contact_supports,
+            contact_runs,
             u: DVector::zeros(nu),
             torques: DVector::zeros(actuated.len()),
             feedback_torque: DVector::zeros(nu),
@@ -517,7 +522,7 @@ impl TaskForceController {
                     state,
                     r,
                     &self.contact_states,
-                    &self.contact_supports,
+                    (&self.contact_supports, &self.contact_runs),
                     &mut self.row_contact,
                 );
                 let column = &mut self.a_t.as_mut_slice()[row * nu..(row + 1) * nu];
@@ -619,6 +624,22 @@ impl TaskForceController {
     }
 }
 
+/// For each stacked contact row, how many rows from it on (itself included, at most four,
+/// within its contact) have the same support.
+fn same_support_runs(contacts: &[Task], supports: &[Vec<usize>]) -> Vec<usize> {
+    let mut runs = Vec::with_capacity(supports.len());
+    let mut row0 = 0;
+    for contact in contacts {
+        let rows = &supports[row0..row0 + contact.dim()];
+        for (s, support) in rows.iter().enumerate() {
+            let same = rows[s..].iter().take(4).take_while(|o| *o == support);
+            runs.push(same.count());
+        }
+        row0 += contact.dim();
+    }
+    runs
+}
+
 /// Number of 6D contact frames among the planned contacts.
 fn contact_frame_count(contacts: &[Task]) -> usize {
     contacts
@@ -632,21 +653,42 @@ fn contact_frame_count(contacts: &[Task]) -> usize {
 
 /// `T_k J_cᵀ` for row `r` of task `k`, over all contacts: one inner product per contact row,
 /// over that row's support (`supports`, stacked like the rows) only — the terms left out are
-/// products with structural zeros of `J_c`, so the sum is the full one's.
+/// products with structural zeros of `J_c`, so each sum is the full one's. Consecutive rows
+/// with the same support (the six rows of a frame) are summed together, up to four at a time.
 fn contact_coupling(
     state: &TaskState,
     r: usize,
     contacts: &[TaskState],
-    supports: &[Vec<usize>],
+    (supports, runs): (&[Vec<usize>], &[usize]),
     out: &mut DVector<f64>,
 ) {
     let nv = state.pinv_t.nrows();
     let t = &state.pinv_t.as_slice()[r * nv..(r + 1) * nv];
-    let rows = contacts
-        .iter()
-        .flat_map(|contact| contact.jacobian_t.as_slice().chunks_exact(nv));
-    for ((value, jc), support) in out.iter_mut().zip(rows).zip(supports) {
-        *value = support.iter().map(|&i| t[i] * jc[i]).sum();
+    let mut row0 = 0;
+    for contact in contacts {
+        let rows = contact.jacobian_t.as_slice();
+        let mut s = 0;
+        while s < contact.x.len() {
+            let support = &supports[row0 + s];
+            let same = runs[row0 + s];
+            let row = |k: usize| &rows[(s + k) * nv..(s + k + 1) * nv];
+            let out = &mut out.as_mut_slice()[row0 + s..];
+            match same {
+                4 => out[..4].copy_from_slice(&gathered_dots(
+                    t,
+                    [row(0), row(1), row(2), row(3)],
+                    support,
+                )),
+                2 | 3 => out[..2].copy_from_slice(&gathered_dots(t, [row(0), row(1)], support)),
+                _ => out[..1].copy_from_slice(&gathered_dots(t, [row(0)], support)),
+            }
+            s += match same {
+                4 => 4,
+                2 | 3 => 2,
+                _ => 1,
+            };
+        }
+        row0 += contact.x.len();
     }
 }
 

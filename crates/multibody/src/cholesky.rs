@@ -61,11 +61,40 @@ pub fn decompose(model: &Model, data: &mut Data) {
 /// `U y = b`, `z = D⁻¹ y`, `Uᵀ x = z`.
 pub fn solve_in_place(model: &Model, data: &Data, x: &mut [f64]) {
     let n = model.nv;
+    forward_substitution(model, data, x, (0..n).rev());
+    diagonal_and_back_substitution(model, data, x);
+}
+
+/// [`solve_in_place`] for a `b` that is zero outside `support` (ascending, closed under
+/// ancestors, as [`Model::dof_support`] chains are). `U y = b` then leaves `y` zero outside
+/// `support` too — a DoF none of whose descendants is in the support sums only zeros — so
+/// the first substitution visits the support only (Featherstone, *RBDA* §6.5, "exploiting
+/// sparsity"), with the same sums as the full solve; the second skips the zeros of `z`.
+pub fn solve_in_place_on(model: &Model, data: &Data, x: &mut [f64], support: &[usize]) {
+    forward_substitution(model, data, x, support.iter().rev().copied());
+    diagonal_and_back_substitution(model, data, x);
+}
+
+/// `U y = b` in place, row `k` for each `k` of `rows` (descending: every descendant of `k`
+/// already final).
+fn forward_substitution(
+    model: &Model,
+    data: &Data,
+    x: &mut [f64],
+    rows: impl Iterator<Item = usize>,
+) {
+    let n = model.nv;
     let u = data.ltdl.as_slice();
-    for k in (0..n).rev() {
+    for k in rows {
         let s = k + 1..k + 1 + model.dof_descendants[k];
         x[k] -= dot(&u[k * n + s.start..k * n + s.end], &x[s]);
     }
+}
+
+/// `z = D⁻¹ y`, then `Uᵀ x = z`, in place.
+fn diagonal_and_back_substitution(model: &Model, data: &Data, x: &mut [f64]) {
+    let n = model.nv;
+    let u = data.ltdl.as_slice();
     for (xi, di) in x.iter_mut().zip(&data.ltdl_diagonal) {
         *xi /= di;
     }

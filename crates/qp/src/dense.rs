@@ -46,12 +46,23 @@ pub(crate) fn column_gram(x: &DMatrix<f64>, regularization: f64, gram: &mut DMat
     let (rows, cols) = x.shape();
     let x = x.as_slice();
     let g = gram.as_mut_slice();
+    let column = |i: usize| &x[i * rows..(i + 1) * rows];
     for j in 0..cols {
-        let xj = &x[j * rows..(j + 1) * rows];
-        for i in 0..=j {
-            let v = dot(&x[i * rows..(i + 1) * rows], xj);
+        let xj = column(j);
+        let mut set = |i: usize, v: f64| {
             g[j * cols + i] = v;
             g[i * cols + j] = v;
+        };
+        let blocks = (j + 1) / 4;
+        for b in 0..blocks {
+            let i = 4 * b;
+            let values = dots4(xj, [column(i), column(i + 1), column(i + 2), column(i + 3)]);
+            for (k, v) in values.into_iter().enumerate() {
+                set(i + k, v);
+            }
+        }
+        for i in 4 * blocks..=j {
+            set(i, dot(column(i), xj));
         }
         g[j * cols + j] += regularization;
     }
@@ -112,6 +123,32 @@ pub(crate) fn dot(x: &[f64], y: &[f64]) -> f64 {
         sum += a * b;
     }
     sum
+}
+
+/// `[dot(y_0, x), …, dot(y_3, x)]`, each summed exactly as [`dot`] sums it, the four
+/// interleaved so that their additions do not wait on each other.
+#[inline]
+fn dots4(x: &[f64], y: [&[f64]; 4]) -> [f64; 4] {
+    let n = x.len();
+    let y = y.map(|y| &y[..n]);
+    let mut acc = [[0.0f64; 4]; 4];
+    let full = n - n % 4;
+    for c in (0..full).step_by(4) {
+        for (acc, y) in acc.iter_mut().zip(&y) {
+            for l in 0..4 {
+                acc[l] += y[c + l] * x[c + l];
+            }
+        }
+    }
+    let mut out = [0.0; 4];
+    for ((out, acc), y) in out.iter_mut().zip(&acc).zip(&y) {
+        let mut sum = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+        for (a, b) in y[full..].iter().zip(&x[full..]) {
+            sum += a * b;
+        }
+        *out = sum;
+    }
+    out
 }
 
 /// y ← M x for a column-major matrix (column axpys, contiguous access).

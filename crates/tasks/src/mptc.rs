@@ -111,18 +111,26 @@ pub fn update_task_dynamics(
     // Jᵀ, then M⁻¹ Jᵀ column by column (the sparse factorization of M).
     state.jacobian_t.tr_copy_from(&state.jacobian);
     state.minv_jt.copy_from(&state.jacobian_t);
-    for column in state.minv_jt.as_mut_slice().chunks_exact_mut(nv) {
-        cholesky::solve_in_place(model, data, column);
+    for (column, support) in state
+        .minv_jt
+        .as_mut_slice()
+        .chunks_exact_mut(nv)
+        .zip(&state.supports)
+    {
+        cholesky::solve_in_place_on(model, data, column, support);
     }
-    // Λ⁻¹ = J (M⁻¹ Jᵀ), symmetric.
+    // Λ⁻¹ = J (M⁻¹ Jᵀ), symmetric: row r from its diagonal on, mirrored.
     {
         let jt = state.jacobian_t.as_slice();
         let x = state.minv_jt.as_slice();
+        let inertia = state.inertia.as_mut_slice();
         for r in 0..n {
-            for c in r..n {
-                let value = dot(&jt[r * nv..(r + 1) * nv], &x[c * nv..(c + 1) * nv]);
-                state.inertia[(r, c)] = value;
-                state.inertia[(c, r)] = value;
+            let row = &mut state.row_scratch[r..n];
+            let support = &state.supports[r];
+            dots_with_columns(&jt[r * nv..(r + 1) * nv], &x[r * nv..n * nv], support, row);
+            for (c, &value) in (r..n).zip(row.iter()) {
+                inertia[c * n + r] = value;
+                inertia[r * n + c] = value;
             }
         }
     }
@@ -146,10 +154,14 @@ pub fn update_task_dynamics(
     }
     state.pinv.tr_copy_from(&state.pinv_t);
     let t = state.pinv_t.as_slice();
+    let (g, h) = (
+        data.gravity_torques.as_slice(),
+        data.nonlinear_effects.as_slice(),
+    );
     for r in 0..n {
-        let column = &t[r * nv..(r + 1) * nv];
-        state.gravity_force[r] = dot(column, data.gravity_torques.as_slice());
-        state.nonlinear_force[r] = dot(column, data.nonlinear_effects.as_slice());
+        let [gravity, nonlinear] = dots(&t[r * nv..(r + 1) * nv], [g, h]);
+        state.gravity_force[r] = gravity;
+        state.nonlinear_force[r] = nonlinear;
     }
     state
         .nonlinear_force
@@ -217,6 +229,51 @@ fn full_posture_dynamics(data: &Data, state: &mut TaskState) -> Result<(), TaskE
 /// Inner product of two slices, summed in order (the task dynamics' kernel).
 pub fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// `[a · b_0, …, a · b_(K−1)]`, each summed in order like [`dot`] (the same values as `K`
+/// calls), the `K` sums interleaved so that none waits on the previous one's additions.
+#[inline]
+pub fn dots<const K: usize>(a: &[f64], b: [&[f64]; K]) -> [f64; K] {
+    let b = b.map(|b| &b[..a.len()]);
+    let mut sums = [0.0; K];
+    for (i, &x) in a.iter().enumerate() {
+        for (sum, b) in sums.iter_mut().zip(&b) {
+            *sum += x * b[i];
+        }
+    }
+    sums
+}
+
+/// `[Σ_(i ∈ support) a_i b_k,i]_k`, each summed in the order of `support`, the `K` sums
+/// interleaved so that none waits on the previous one's additions. With `a` zero outside
+/// `support` (ascending) each is the in-order [`dot`] of `a` and `b_k`: the terms left out
+/// are products with zeros.
+#[inline]
+pub fn gathered_dots<const K: usize>(a: &[f64], b: [&[f64]; K], support: &[usize]) -> [f64; K] {
+    let mut sums = [0.0; K];
+    for &i in support {
+        let x = a[i];
+        for (sum, b) in sums.iter_mut().zip(&b) {
+            *sum += x * b[i];
+        }
+    }
+    sums
+}
+
+/// `out[c] = a · b_c` for the consecutive columns `b_c` of `b` (`a.len()` entries each), `a`
+/// zero outside `support`, four at a time with [`gathered_dots`].
+fn dots_with_columns(a: &[f64], b: &[f64], support: &[usize], out: &mut [f64]) {
+    let n = a.len();
+    let mut columns = b.chunks_exact(n);
+    let mut blocks = out.chunks_exact_mut(4);
+    for block in blocks.by_ref() {
+        let mut next = || columns.next().unwrap_or(&[]);
+        block.copy_from_slice(&gathered_dots(a, [next(), next(), next(), next()], support));
+    }
+    for (value, column) in blocks.into_remainder().iter_mut().zip(columns) {
+        *value = gathered_dots(a, [column], support)[0];
+    }
 }
 
 /// Task position error `x̃ = x_ref − x` and velocity error `x̃̇ = ẋ_ref − J v`, at index `r`.

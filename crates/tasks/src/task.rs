@@ -180,18 +180,30 @@ impl Task {
     }
 
     /// The DoFs where each row of the task Jacobian can be non-zero, ascending, one list per
-    /// row: for a frame's motion or position, the frame body's support (its DoFs and their
-    /// ancestors, the non-zero columns of [`mb::frame_jacobian`]); all DoFs for the other
-    /// kinds. Products with a Jacobian row then run over its support only (the tree's
-    /// branch-induced sparsity, Featherstone, *RBDA* §6.5).
+    /// row, closed under ancestors (a union of paths to the root): a frame's rows are
+    /// non-zero on the frame body's support (its DoFs and their ancestors, the non-zero
+    /// columns of [`mb::frame_jacobian`]), a relative task's on the union of its two frames',
+    /// a joint's on its DoF's path to the root; the CoM tasks' rows are dense. Products with a
+    /// Jacobian row, and the solve `U y = Jᵀ` of the sparse factorization of `M`, then run
+    /// over its support only (the tree's branch-induced sparsity, Featherstone, *RBDA* §6.5).
     pub fn row_supports(&self, model: &Model) -> Vec<Vec<usize>> {
+        let dof_support = |dof: usize| -> Vec<usize> {
+            let mut dofs: Vec<usize> = model.dof_support(dof).collect();
+            dofs.reverse();
+            dofs
+        };
         let frame_support = |frame: usize| -> Vec<usize> {
             let Some(body) = model.frames[frame].body else {
                 return Vec::new();
             };
             let joint = &model.joints[body];
-            let mut dofs: Vec<usize> = model.dof_support(joint.idx_v + joint.nv() - 1).collect();
-            dofs.reverse();
+            dof_support(joint.idx_v + joint.nv() - 1)
+        };
+        let union = |a: usize, b: usize| -> Vec<usize> {
+            let mut dofs = frame_support(a);
+            dofs.extend(frame_support(b));
+            dofs.sort_unstable();
+            dofs.dedup();
             dofs
         };
         match &self.kind {
@@ -200,7 +212,17 @@ impl Task {
                 .flat_map(|&frame| std::iter::repeat_n(frame_support(frame), 6))
                 .collect(),
             TaskKind::FramePosition { frame } => vec![frame_support(*frame); self.dim()],
-            _ => vec![(0..model.nv).collect(); self.dim()],
+            TaskKind::RelativeFramePosition { frame, base }
+            | TaskKind::RelativeOrientation { frame, base } => {
+                vec![union(*frame, *base); self.dim()]
+            }
+            TaskKind::JointPosture { joints } => joints
+                .iter()
+                .map(|&j| dof_support(model.joints[j].idx_v))
+                .collect(),
+            TaskKind::CenterOfMass
+            | TaskKind::RelativeComToFrame { .. }
+            | TaskKind::RelativeComInFrame { .. } => vec![(0..model.nv).collect(); self.dim()],
         }
     }
 
@@ -245,6 +267,10 @@ pub struct TaskState {
     pub(crate) full_posture: bool,
     /// `M_bb⁻¹ M_bj` (6 × dim) of the closed form.
     pub(crate) base_coupling: DMatrix<f64>,
+    /// One row of `Λ⁻¹` while it is formed (dim).
+    pub(crate) row_scratch: Vec<f64>,
+    /// [`Task::row_supports`] of the task.
+    pub supports: Vec<Vec<usize>>,
 }
 
 impl TaskState {
@@ -265,6 +291,8 @@ impl TaskState {
             frame_jacobian: Matrix6xX::zeros(nv),
             full_posture: is_full_posture(model, task),
             base_coupling: DMatrix::zeros(6, n),
+            row_scratch: vec![0.0; n],
+            supports: task.row_supports(model),
         }
     }
 }

@@ -130,18 +130,25 @@ pub(crate) fn dot(x: &[f64], y: &[f64]) -> f64 {
 #[inline]
 fn dots4(x: &[f64], y: [&[f64]; 4]) -> [f64; 4] {
     let n = x.len();
-    let y = y.map(|y| &y[..n]);
+    let [y0, y1, y2, y3] = y.map(|y| &y[..n]);
     let mut acc = [[0.0f64; 4]; 4];
-    let full = n - n % 4;
-    for c in (0..full).step_by(4) {
-        for (acc, y) in acc.iter_mut().zip(&y) {
-            for l in 0..4 {
-                acc[l] += y[c + l] * x[c + l];
-            }
+    let chunks = x
+        .chunks_exact(4)
+        .zip(y0.chunks_exact(4))
+        .zip(y1.chunks_exact(4))
+        .zip(y2.chunks_exact(4))
+        .zip(y3.chunks_exact(4));
+    for ((((x, y0), y1), y2), y3) in chunks {
+        for l in 0..4 {
+            acc[0][l] += y0[l] * x[l];
+            acc[1][l] += y1[l] * x[l];
+            acc[2][l] += y2[l] * x[l];
+            acc[3][l] += y3[l] * x[l];
         }
     }
+    let full = n - n % 4;
     let mut out = [0.0; 4];
-    for ((out, acc), y) in out.iter_mut().zip(&acc).zip(&y) {
+    for ((out, acc), y) in out.iter_mut().zip(&acc).zip([y0, y1, y2, y3]) {
         let mut sum = (acc[0] + acc[1]) + (acc[2] + acc[3]);
         for (a, b) in y[full..].iter().zip(&x[full..]) {
             sum += a * b;

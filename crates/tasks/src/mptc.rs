@@ -193,9 +193,14 @@ fn full_posture_dynamics(data: &Data, state: &mut TaskState) -> Result<(), TaskE
         state.base_coupling.set_column(c, &column);
     }
     let x = &state.base_coupling;
+    // Row r of M_jb M_bb⁻¹ M_bj from its diagonal on: M_jb's row r is M's column 6 + r above
+    // row 6, X's columns are contiguous.
+    let nv = m.nrows();
     for r in 0..n {
-        for c in r..n {
-            let coupling: f64 = (0..6).map(|b| m[(b, 6 + r)] * x[(b, c)]).sum();
+        let m_br = &m.as_slice()[(6 + r) * nv..(6 + r) * nv + 6];
+        let row = &mut state.row_scratch[r..n];
+        dots_with_columns(m_br, &x.as_slice()[6 * r..6 * n], &[0, 1, 2, 3, 4, 5], row);
+        for (c, &coupling) in (r..n).zip(row.iter()) {
             let value = m[(6 + r, 6 + c)] - coupling;
             state.inertia[(r, c)] = value;
             state.inertia[(c, r)] = value;

@@ -80,3 +80,57 @@ fn task_inertia_and_pseudo_inverse_match_the_dense_oracle() {
         );
     }
 }
+
+/// `Task::row_supports` holds every non-zero of the Jacobian rows, and the solve restricted to
+/// a row's support gives the full solve's values, bit for bit, on every task kind whose rows
+/// are sparse.
+#[test]
+fn jacobian_rows_vanish_outside_their_supports_and_the_restricted_solve_is_the_full_one() {
+    let mut rng = StdRng::seed_from_u64(11);
+    for robot in FIXTURE_ROBOTS {
+        let model = load_fixture_model(&fixture(robot));
+        let frames: Vec<String> = model
+            .frames
+            .iter()
+            .filter(|f| f.body.is_some())
+            .map(|f| f.name.clone())
+            .collect();
+        let (first, last) = (
+            frames[frames.len() / 2].as_str(),
+            frames[frames.len() - 1].as_str(),
+        );
+        let joints = common::joints_below_root(&model);
+        let tasks = [
+            Task::frame_position(&model, last, &[0, 2]).unwrap(),
+            Task::relative_frame_position(&model, last, first, &[0, 1, 2]).unwrap(),
+            Task::relative_orientation(&model, last, first).unwrap(),
+            Task::contact_frames(&model, &[first, last]).unwrap(),
+            Task::joint_posture(&model, &joints[joints.len() / 2..]).unwrap(),
+            Task::relative_com_to_frame(&model, last, &[1]).unwrap(),
+        ];
+        let mut data = Data::new(&model);
+        for _ in 0..3 {
+            let q = mb::random_configuration(&model, &mut rng);
+            let v = mb::random_tangent(&model, &mut rng, 1.0);
+            update_dynamics(&model, &mut data, q.as_slice(), v.as_slice());
+            for task in &tasks {
+                let mut state = TaskState::new(&model, task);
+                task.update_kinematics(&model, &data, q.as_slice(), v.as_slice(), &mut state);
+                for (r, support) in state.supports.iter().enumerate() {
+                    for c in (0..model.nv).filter(|c| !support.contains(c)) {
+                        assert_eq!(
+                            state.jacobian[(r, c)],
+                            0.0,
+                            "{robot} {task:?} row {r} DoF {c}"
+                        );
+                    }
+                    let row: Vec<f64> = state.jacobian.row(r).iter().copied().collect();
+                    let (mut full, mut restricted) = (row.clone(), row);
+                    mb::cholesky::solve_in_place(&model, &data, &mut full);
+                    mb::cholesky::solve_in_place_on(&model, &data, &mut restricted, support);
+                    assert_eq!(full, restricted, "{robot} {task:?} row {r}");
+                }
+            }
+        }
+    }
+}

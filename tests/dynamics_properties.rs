@@ -146,3 +146,28 @@ fn prismatic_root_option_equals_a_urdf_prismatic_joint() {
         );
     }
 }
+
+/// The generalized gravity from the subtree masses and moments equals the RNEA's at rest, and
+/// the fused multibody pass of the tasks gives `h = τ_g` at rest and the RNEA's `τ_g` and `h`
+/// when moving.
+#[test]
+fn gravity_from_subtrees_is_the_rnea_gravity() {
+    for_all_states(|name, model, data, q, v, _| {
+        let rnea = mb::gravity_torques(model, data, q).clone();
+        let h = mb::nonlinear_effects(model, data, q, v).clone();
+        let scale = rnea.amax().max(1.0);
+        mb::com_jacobian(model, data, q);
+        let subtrees = mb::com::gravity_torques_from_subtrees(model, data).clone();
+        assert!((&subtrees - &rnea).amax() < 1e-12 * scale, "{name}");
+        let rest = vec![0.0; model.nv];
+        saffron::tasks::update_dynamics(model, data, q, &rest);
+        assert!(
+            (&data.gravity_torques - &rnea).amax() < 1e-12 * scale,
+            "{name}"
+        );
+        assert_eq!(data.nonlinear_effects, data.gravity_torques, "{name}");
+        saffron::tasks::update_dynamics(model, data, q, v);
+        assert_eq!(data.gravity_torques, rnea, "{name}");
+        assert_eq!(data.nonlinear_effects, h, "{name}");
+    });
+}

@@ -4,7 +4,7 @@ use crate::data::Data;
 use crate::jacobian::compute_joint_jacobians;
 use crate::kinematics::{forward_kinematics_bias, forward_kinematics_positions};
 use crate::model::Model;
-use nalgebra::{Matrix3xX, Vector3};
+use nalgebra::{DVector, Matrix3xX, Vector3};
 
 /// Mass and first moment `Σ m c` (world) of every subtree, from `data.o_m_i`; returns the
 /// total mass.
@@ -48,6 +48,13 @@ pub fn center_of_mass(model: &Model, data: &mut Data, q: &[f64]) -> Vector3<f64>
 /// Column `k` of joint `i`: `(m_i S_k,lin + S_k,ang × Σ_i m c) / m` over the subtree of `i`.
 pub fn com_jacobian<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> &'d Matrix3xX<f64> {
     compute_joint_jacobians(model, data, q);
+    com_jacobian_from_placements(model, data)
+}
+
+/// [`com_jacobian`] from the placements and joint columns already in `data` (as
+/// [`crate::crba()`] or [`compute_joint_jacobians`] leave them): subtree masses and moments,
+/// CoM and its Jacobian without another pass over the joints' placements.
+pub fn com_jacobian_from_placements<'d>(model: &Model, data: &'d mut Data) -> &'d Matrix3xX<f64> {
     let mass = subtree_masses(model, data);
     for k in 0..model.nv {
         let body = model.dof_joint[k];
@@ -59,6 +66,28 @@ pub fn com_jacobian<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> &'d Mat
         data.com_jacobian.set_column(k, &velocity);
     }
     &data.com_jacobian
+}
+
+/// Generalized gravity from the subtree masses `m_i` and first moments `h_i = Σ m c` of the
+/// last [`com_jacobian`]: the wrench that holds subtree `i` against gravity is the force
+/// `−m_i g` with moment `g × h_i` about the world origin, so, with the world-frame joint
+/// columns `S_k` about the origin (linear, angular), `τ_g,k = S_k,linᵀ (−m_i g) +
+/// S_k,angᵀ (g × h_i)` for DoF `k` of joint `i` (Featherstone, *RBDA* §5.3: the RNEA's
+/// backward pass at rest, summed per subtree). Equals [`crate::gravity_torques`] up to
+/// rounding, without a pass over the joints. Written to and returned from
+/// `data.gravity_torques`.
+pub fn gravity_torques_from_subtrees<'d>(model: &Model, data: &'d mut Data) -> &'d DVector<f64> {
+    let g = model.gravity;
+    for k in 0..model.nv {
+        let body = model.dof_joint[k];
+        let column = data.joint_jacobian.column(k);
+        let linear: Vector3<f64> = column.fixed_rows::<3>(0).into();
+        let angular: Vector3<f64> = column.fixed_rows::<3>(3).into();
+        let force = -g * data.subtree_mass[body];
+        let moment = g.cross(&data.subtree_moment[body]);
+        data.gravity_torques[k] = linear.dot(&force) + angular.dot(&moment);
+    }
+    &data.gravity_torques
 }
 
 /// CoM bias acceleration `J̇_com v` (world), in `data.com_bias_acceleration`: the mass-weighted

@@ -172,10 +172,13 @@ pub(crate) fn mat_vec(mat: &DMatrix<f64>, x: &[f64], y: &mut [f64]) {
     }
 }
 
-/// In-place Cholesky factorization H = L Lᵀ (right-looking, column oriented): on entry `l`
+/// In-place Cholesky factorization H = L Lᵀ (left-looking, column oriented): on entry `l`
 /// holds H (only its lower triangle is read), on success its lower triangle holds L (the
 /// strict upper triangle is left untouched). Returns false when a pivot is not positive, not
 /// finite, or below `1e-14 · max_j H_jj` — H is then treated as not positive definite.
+///
+/// Column k is `H_ik − Σ_(j<k) L_ij L_kj` for i ≥ k, the terms subtracted in order of j (four
+/// columns of L per pass over column k), then scaled by its pivot `√d`.
 pub(crate) fn cholesky_in_place(l: &mut DMatrix<f64>) -> bool {
     let n = l.nrows();
     let l = l.as_mut_slice();
@@ -184,8 +187,25 @@ pub(crate) fn cholesky_in_place(l: &mut DMatrix<f64>) -> bool {
         max_diag = max_diag.max(l[j * n + j].abs());
     }
     let threshold = 1e-14 * max_diag;
-    for j in 0..n {
-        let d = l[j * n + j];
+    for k in 0..n {
+        let (done, rest) = l.split_at_mut(k * n);
+        let col_k = &mut rest[k..n];
+        // Rows k.. of column j of L, and its entry L_kj.
+        let column = |j: usize| (&done[j * n + k..(j + 1) * n], done[j * n + k]);
+        let blocks = k / 4;
+        for b in 0..blocks {
+            let [(c0, w0), (c1, w1), (c2, w2), (c3, w3)] = [0, 1, 2, 3].map(|i| column(4 * b + i));
+            for ((((x, &a0), &a1), &a2), &a3) in col_k.iter_mut().zip(c0).zip(c1).zip(c2).zip(c3) {
+                *x = *x - a0 * w0 - a1 * w1 - a2 * w2 - a3 * w3;
+            }
+        }
+        for j in 4 * blocks..k {
+            let (c, w) = column(j);
+            for (x, &a) in col_k.iter_mut().zip(c) {
+                *x -= a * w;
+            }
+        }
+        let d = col_k[0];
         // NaN fails `d > threshold`: a NaN pivot is rejected too.
         let accepted = d > threshold && d.is_finite();
         if !accepted {
@@ -193,21 +213,9 @@ pub(crate) fn cholesky_in_place(l: &mut DMatrix<f64>) -> bool {
         }
         let s = d.sqrt();
         let inv = 1.0 / s;
-        l[j * n + j] = s;
-        for x in &mut l[j * n + j + 1..(j + 1) * n] {
+        col_k[0] = s;
+        for x in &mut col_k[1..] {
             *x *= inv;
-        }
-        // Rank-one update of the trailing lower triangle: H_ik −= L_ij L_kj for i ≥ k > j.
-        let (done, rest) = l.split_at_mut((j + 1) * n);
-        let col_j = &done[j * n..];
-        for k in j + 1..n {
-            let lkj = col_j[k];
-            if lkj != 0.0 {
-                let col_k = &mut rest[(k - j - 1) * n..(k - j) * n];
-                for (x, lij) in col_k[k..].iter_mut().zip(&col_j[k..]) {
-                    *x -= lij * lkj;
-                }
-            }
         }
     }
     true

@@ -1,8 +1,6 @@
 //! Task coordinates: `x`, `J` and `J̇v` of the paper's tasks (Sec. IV), for any model.
 
-use nalgebra::{
-    DMatrix, DVector, DVectorView, Dyn, Matrix, Matrix6xX, RawStorage, Vector3, Vector6, U3,
-};
+use nalgebra::{DMatrix, DVector, Dyn, Matrix, Matrix6xX, RawStorage, Vector3, Vector6, U3};
 use saffron_multibody::{self as mb, Data, JointKind, Model};
 use thiserror::Error;
 
@@ -354,9 +352,10 @@ impl Task {
                 }
             }
         }
-        state
-            .jacobian
-            .mul_to(&DVectorView::from_slice(v, v.len()), &mut state.xdot);
+        // ẋ = J v, each row over its support (the other entries of the row are zero).
+        for (r, support) in state.supports.iter().enumerate() {
+            state.xdot[r] = support.iter().map(|&c| state.jacobian[(r, c)] * v[c]).sum();
+        }
     }
 }
 

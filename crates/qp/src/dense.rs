@@ -46,12 +46,23 @@ pub(crate) fn column_gram(x: &DMatrix<f64>, regularization: f64, gram: &mut DMat
     let (rows, cols) = x.shape();
     let x = x.as_slice();
     let g = gram.as_mut_slice();
+    let column = |i: usize| &x[i * rows..(i + 1) * rows];
     for j in 0..cols {
-        let xj = &x[j * rows..(j + 1) * rows];
-        for i in 0..=j {
-            let v = dot(&x[i * rows..(i + 1) * rows], xj);
+        let xj = column(j);
+        let mut set = |i: usize, v: f64| {
             g[j * cols + i] = v;
             g[i * cols + j] = v;
+        };
+        let blocks = (j + 1) / 4;
+        for b in 0..blocks {
+            let i = 4 * b;
+            let values = dots4(xj, [column(i), column(i + 1), column(i + 2), column(i + 3)]);
+            for (k, v) in values.into_iter().enumerate() {
+                set(i + k, v);
+            }
+        }
+        for i in 4 * blocks..=j {
+            set(i, dot(column(i), xj));
         }
         g[j * cols + j] += regularization;
     }
@@ -114,6 +125,39 @@ pub(crate) fn dot(x: &[f64], y: &[f64]) -> f64 {
     sum
 }
 
+/// `[dot(y_0, x), …, dot(y_3, x)]`, each summed exactly as [`dot`] sums it, the four
+/// interleaved so that their additions do not wait on each other.
+#[inline]
+fn dots4(x: &[f64], y: [&[f64]; 4]) -> [f64; 4] {
+    let n = x.len();
+    let [y0, y1, y2, y3] = y.map(|y| &y[..n]);
+    let mut acc = [[0.0f64; 4]; 4];
+    let chunks = x
+        .chunks_exact(4)
+        .zip(y0.chunks_exact(4))
+        .zip(y1.chunks_exact(4))
+        .zip(y2.chunks_exact(4))
+        .zip(y3.chunks_exact(4));
+    for ((((x, y0), y1), y2), y3) in chunks {
+        for l in 0..4 {
+            acc[0][l] += y0[l] * x[l];
+            acc[1][l] += y1[l] * x[l];
+            acc[2][l] += y2[l] * x[l];
+            acc[3][l] += y3[l] * x[l];
+        }
+    }
+    let full = n - n % 4;
+    let mut out = [0.0; 4];
+    for ((out, acc), y) in out.iter_mut().zip(&acc).zip([y0, y1, y2, y3]) {
+        let mut sum = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+        for (a, b) in y[full..].iter().zip(&x[full..]) {
+            sum += a * b;
+        }
+        *out = sum;
+    }
+    out
+}
+
 /// y ← M x for a column-major matrix (column axpys, contiguous access).
 pub(crate) fn mat_vec(mat: &DMatrix<f64>, x: &[f64], y: &mut [f64]) {
     let rows = mat.nrows();
@@ -128,10 +172,13 @@ pub(crate) fn mat_vec(mat: &DMatrix<f64>, x: &[f64], y: &mut [f64]) {
     }
 }
 
-/// In-place Cholesky factorization H = L Lᵀ (right-looking, column oriented): on entry `l`
+/// In-place Cholesky factorization H = L Lᵀ (left-looking, column oriented): on entry `l`
 /// holds H (only its lower triangle is read), on success its lower triangle holds L (the
 /// strict upper triangle is left untouched). Returns false when a pivot is not positive, not
 /// finite, or below `1e-14 · max_j H_jj` — H is then treated as not positive definite.
+///
+/// Column k is `H_ik − Σ_(j<k) L_ij L_kj` for i ≥ k, the terms subtracted in order of j (four
+/// columns of L per pass over column k), then scaled by its pivot `√d`.
 pub(crate) fn cholesky_in_place(l: &mut DMatrix<f64>) -> bool {
     let n = l.nrows();
     let l = l.as_mut_slice();
@@ -140,8 +187,25 @@ pub(crate) fn cholesky_in_place(l: &mut DMatrix<f64>) -> bool {
         max_diag = max_diag.max(l[j * n + j].abs());
     }
     let threshold = 1e-14 * max_diag;
-    for j in 0..n {
-        let d = l[j * n + j];
+    for k in 0..n {
+        let (done, rest) = l.split_at_mut(k * n);
+        let col_k = &mut rest[k..n];
+        // Rows k.. of column j of L, and its entry L_kj.
+        let column = |j: usize| (&done[j * n + k..(j + 1) * n], done[j * n + k]);
+        let blocks = k / 4;
+        for b in 0..blocks {
+            let [(c0, w0), (c1, w1), (c2, w2), (c3, w3)] = [0, 1, 2, 3].map(|i| column(4 * b + i));
+            for ((((x, &a0), &a1), &a2), &a3) in col_k.iter_mut().zip(c0).zip(c1).zip(c2).zip(c3) {
+                *x = *x - a0 * w0 - a1 * w1 - a2 * w2 - a3 * w3;
+            }
+        }
+        for j in 4 * blocks..k {
+            let (c, w) = column(j);
+            for (x, &a) in col_k.iter_mut().zip(c) {
+                *x -= a * w;
+            }
+        }
+        let d = col_k[0];
         // NaN fails `d > threshold`: a NaN pivot is rejected too.
         let accepted = d > threshold && d.is_finite();
         if !accepted {
@@ -149,21 +213,9 @@ pub(crate) fn cholesky_in_place(l: &mut DMatrix<f64>) -> bool {
         }
         let s = d.sqrt();
         let inv = 1.0 / s;
-        l[j * n + j] = s;
-        for x in &mut l[j * n + j + 1..(j + 1) * n] {
+        col_k[0] = s;
+        for x in &mut col_k[1..] {
             *x *= inv;
-        }
-        // Rank-one update of the trailing lower triangle: H_ik −= L_ij L_kj for i ≥ k > j.
-        let (done, rest) = l.split_at_mut((j + 1) * n);
-        let col_j = &done[j * n..];
-        for k in j + 1..n {
-            let lkj = col_j[k];
-            if lkj != 0.0 {
-                let col_k = &mut rest[(k - j - 1) * n..(k - j) * n];
-                for (x, lij) in col_k[k..].iter_mut().zip(&col_j[k..]) {
-                    *x -= lij * lkj;
-                }
-            }
         }
     }
     true

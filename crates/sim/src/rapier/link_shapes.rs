@@ -139,35 +139,37 @@ impl<'a> UrdfSource<'a> {
             package_path,
         })
     }
+
+    /// The convex hull of `mesh` (at most `max_vertices`), or the mesh recorded in `skipped`
+    /// with why it cannot be used.
+    fn hull_or_skip(
+        &self,
+        mesh: &MeshRef,
+        max_vertices: usize,
+        skipped: &mut Vec<SkippedMesh>,
+    ) -> MeshShape {
+        match mesh_hull(mesh, self.dir, &self.package_path, max_vertices) {
+            Ok(shape) => MeshShape::Built(shape),
+            Err(why) => {
+                skipped.push(SkippedMesh {
+                    link: mesh.link.to_string(),
+                    filename: mesh.filename.to_string(),
+                    why,
+                });
+                MeshShape::Recorded
+            }
+        }
+    }
 }
 
 /// [`link_shapes_from_urdf`] of an already parsed URDF.
 fn link_shapes_of(source: &UrdfSource, model: &Model, options: &LinkShapeOptions) -> LinkShapes {
-    let UrdfSource {
-        robot,
-        dir: urdf_dir,
-        package_path,
-    } = source;
     let mut skipped_meshes = Vec::new();
     let mut hulls = 0;
-    let (mut shapes, warnings) = urdf_collisions(robot, model, &mut |mesh| match mesh_hull(
-        &mesh,
-        urdf_dir,
-        package_path,
-        options.max_hull_vertices,
-    ) {
-        Ok(shape) => {
-            hulls += 1;
-            MeshShape::Built(shape)
-        }
-        Err(why) => {
-            skipped_meshes.push(SkippedMesh {
-                link: mesh.link.to_string(),
-                filename: mesh.filename.to_string(),
-                why,
-            });
-            MeshShape::Recorded
-        }
+    let (mut shapes, warnings) = urdf_collisions(&source.robot, model, &mut |mesh| {
+        let shape = source.hull_or_skip(&mesh, options.max_hull_vertices, &mut skipped_meshes);
+        hulls += usize::from(matches!(shape, MeshShape::Built(_)));
+        shape
     });
     let mut capsules = 0;
     if options.fit_capsules {
@@ -225,7 +227,7 @@ pub fn visual_shapes_from_urdf(
     options: &LinkShapeOptions,
 ) -> Result<VisualShapes, RapierError> {
     let source = UrdfSource::read(path.as_ref(), options)?;
-    let (robot, urdf_dir, package_path) = (&source.robot, source.dir, &source.package_path);
+    let robot = &source.robot;
     let mut skipped_meshes = Vec::new();
     let visuals = |link: &urdf_rs::Link| {
         link.visual
@@ -234,17 +236,7 @@ pub fn visual_shapes_from_urdf(
             .collect()
     };
     let mut mesh =
-        |mesh: MeshRef| match mesh_hull(&mesh, urdf_dir, package_path, options.max_hull_vertices) {
-            Ok(shape) => MeshShape::Built(shape),
-            Err(why) => {
-                skipped_meshes.push(SkippedMesh {
-                    link: mesh.link.to_string(),
-                    filename: mesh.filename.to_string(),
-                    why,
-                });
-                MeshShape::Recorded
-            }
-        };
+        |mesh: MeshRef| source.hull_or_skip(&mesh, options.max_hull_vertices, &mut skipped_meshes);
     let (placed, warnings) = urdf_elements(robot, model, "visual", &visuals, &mut mesh);
     let named: std::collections::HashMap<&str, [f64; 4]> = robot
         .materials

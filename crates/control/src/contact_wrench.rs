@@ -19,6 +19,7 @@
 //! for every allocation that constrains sole wrenches.
 
 use crate::task_force::ContactConstraints;
+use nalgebra::Matrix3;
 use saffron_qp::QpData;
 
 /// Linear rows per contact: four for the centre of pressure, eight for the yaw moment.
@@ -61,16 +62,25 @@ impl ContactConstraints {
     }
 
     /// Writes contact `contact`'s rows into `d`: cone rows from `CONE_ROWS · contact`, linear
-    /// rows from `LINEAR_ROWS · contact`, for a local wrench affine in the `n` QP variables:
-    /// `local(k, Some(j))` is component `k` of `[f; n]`'s coefficient on variable `j`,
-    /// `local(k, None)` its constant part.
+    /// rows from `LINEAR_ROWS · contact`, for a wrench affine in the `n` QP variables and
+    /// given in world axes: `world(k, Some(j))` is component `k` of the world-aligned
+    /// `[f; n]`'s coefficient on variable `j`, `world(k, None)` its constant part. `rotation`
+    /// is the contact frame's (its columns the frame's axes in world), which turns each
+    /// world-aligned wrench into the local one, `[Rᵀ f; Rᵀ n]`.
     pub fn write_rows(
         &self,
         d: &mut QpData,
         contact: usize,
         n: usize,
-        local: impl Fn(usize, Option<usize>) -> f64,
+        rotation: &Matrix3<f64>,
+        world: impl Fn(usize, Option<usize>) -> f64,
     ) {
+        let local = |k: usize, column: Option<usize>| -> f64 {
+            let base = 3 * (k / 3);
+            (0..3)
+                .map(|r| rotation[(r, k % 3)] * world(base + r, column))
+                .sum()
+        };
         let combine = |row: &WrenchRow, column: Option<usize>| -> f64 {
             (0..6)
                 .filter(|&k| row[k] != 0.0)

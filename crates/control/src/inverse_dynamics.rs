@@ -857,21 +857,12 @@ impl InverseDynamicsController {
                 ContactConstraints::clear_rows(d, foot);
                 continue;
             }
-            let rotation = data.o_m_f[frame].rotation;
-            // Component `k` of the local wrench `[f; n]`, on τ_j or the offset.
-            let local = |k: usize, column: Option<usize>| -> f64 {
-                let base = 6 * slot + 3 * (k / 3);
-                (0..3)
-                    .map(|r| {
-                        let value = match column {
-                            Some(j) => block.map[(base + r, j)],
-                            None => block.offset[base + r],
-                        };
-                        rotation[(r, k % 3)] * value
-                    })
-                    .sum()
+            // Component `k` of the foot's world-aligned wrench, on τ_j or the offset.
+            let world = |k: usize, column: Option<usize>| match column {
+                Some(j) => block.map[(6 * slot + k, j)],
+                None => block.offset[6 * slot + k],
             };
-            limits.write_rows(d, foot, na, local);
+            limits.write_rows(d, foot, na, &data.o_m_f[frame].rotation, world);
             slot += 1;
         }
     }

@@ -579,21 +579,13 @@ impl TaskForceController {
         };
         let d = &mut self.qp_data;
         for (i, &frame) in frames.iter().enumerate() {
-            let rotation = data.o_m_f[frame].rotation;
-            // Local wrench component `k` of contact i: coefficient on actuated τ_col, offset.
-            let local = |k: usize, column: Option<usize>| -> f64 {
-                let base = 6 * i + 3 * (k / 3);
-                (0..3)
-                    .map(|r| {
-                        let value = match column {
-                            Some(col) => -contact.pinv[(base + r, self.actuated[col])],
-                            None => contact.nonlinear_force[base + r],
-                        };
-                        rotation[(r, k % 3)] * value
-                    })
-                    .sum()
+            // Component `k` of contact i's world-aligned wrench: on actuated τ_col, offset.
+            let world = |k: usize, column: Option<usize>| match column {
+                Some(col) => -contact.pinv[(6 * i + k, self.actuated[col])],
+                None => contact.nonlinear_force[6 * i + k],
             };
-            limits.write_rows(d, i, self.actuated.len(), local);
+            let rotation = &data.o_m_f[frame].rotation;
+            limits.write_rows(d, i, self.actuated.len(), rotation, world);
         }
     }
 

@@ -7,6 +7,8 @@ mod bench;
 mod bench_controller;
 mod input;
 mod inspect;
+mod interrupt;
+mod output;
 mod plot;
 mod replay;
 mod robustness;
@@ -40,10 +42,12 @@ enum Command {
     Robustness(robustness::RobustnessArgs),
 }
 
-/// How a command failed: bad input (exit code 2) or a failure while running (exit code 1).
+/// How a command failed: bad input (exit code 2), a failure while running (exit code 1), or
+/// SIGINT/SIGTERM (exit code 130, the outputs completed up to where the run stopped).
 pub enum CliError {
     Input(String),
     Failed(String),
+    Interrupted(String),
 }
 
 impl From<String> for CliError {
@@ -81,9 +85,13 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Inspect(args) => inspect::run(&args).map_err(CliError::from),
         Command::Bench(args) => bench::run(&args).map_err(CliError::from),
-        Command::Run(args) => run::run(&args),
+        Command::Run(args) => interrupt::Interrupt::install()
+            .map_err(CliError::Failed)
+            .and_then(|i| run::run(&args, &i)),
         Command::Replay(args) => replay::run(&args).map_err(CliError::from),
-        Command::Robustness(args) => robustness::run(&args).map_err(CliError::from),
+        Command::Robustness(args) => interrupt::Interrupt::install()
+            .map_err(CliError::Failed)
+            .and_then(|i| robustness::run(&args, &i)),
     };
     match result {
         Ok(output) => {
@@ -97,6 +105,10 @@ fn main() -> ExitCode {
         Err(CliError::Failed(message)) => {
             eprintln!("saffron: {message}");
             ExitCode::from(1)
+        }
+        Err(CliError::Interrupted(message)) => {
+            eprintln!("saffron: {message}");
+            ExitCode::from(130)
         }
     }
 }

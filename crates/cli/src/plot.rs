@@ -890,7 +890,7 @@ mod tests {
             break_time: Some(t_break),
             landings: vec![t_land],
             lift_offs: vec![t_break],
-            error: None,
+            ..SaffRun::default()
         }
     }
 

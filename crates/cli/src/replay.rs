@@ -1,7 +1,7 @@
 //! `saffron replay RECORDING.json --out OUT.html`, and the replay outputs of `run` and
 //! `robustness`: a recording as JSON, its 3D replay as one self-contained HTML file.
 
-use crate::run::write_atomically;
+use crate::output::{check_outputs, write_atomically, Output};
 use clap::Args;
 use saffron_replay::{replay_html, Recording};
 use std::path::{Path, PathBuf};
@@ -13,18 +13,6 @@ pub struct ReplayArgs {
     /// Write the replay (one self-contained HTML file) here.
     #[arg(long)]
     out: PathBuf,
-}
-
-/// Refuses an output path that names one of the command's input files.
-pub fn not_an_input(output: &Path, inputs: &[&Path]) -> Result<(), String> {
-    let canonical = |p: &Path| std::fs::canonicalize(p).ok();
-    match canonical(output) {
-        Some(out) if inputs.iter().any(|i| canonical(i).as_ref() == Some(&out)) => Err(format!(
-            "{}: is an input of this command, not overwritten",
-            output.display()
-        )),
-        _ => Ok(()),
-    }
 }
 
 /// Writes `recording`'s replay page to `path` (through a temporary file and a rename).
@@ -54,7 +42,7 @@ pub fn run(args: &ReplayArgs) -> Result<String, String> {
     let text = std::fs::read_to_string(&args.recording)
         .map_err(|e| format!("{name}: cannot read: {e}"))?;
     let recording = Recording::from_json(&text).map_err(|e| format!("{name}: {e}"))?;
-    not_an_input(&args.out, &[&args.recording])?;
+    check_outputs(&[Output::file("--out", &args.out)], &[&args.recording])?;
     write_replay(&args.out, &recording)?;
     Ok(format!(
         "{}: {} frames, {:.3} s",

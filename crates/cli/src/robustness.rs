@@ -4,16 +4,20 @@
 //! rapier and judged by a task-agnostic criterion ([`outcome`]). Shares come with Wilson 95 %
 //! intervals; trials run on every core and the table is the same for the same seed.
 
-use crate::run::write_atomically;
+use crate::interrupt::Interrupt;
+use crate::output::{check_outputs, write_atomically, Output, StreamedFile};
+use crate::CliError;
 use clap::Args;
 use plotters::prelude::*;
-use saffron_replay::{record_whole_body, DEFAULT_FPS};
+use saffron_replay::{record_whole_body_observed, DEFAULT_FPS};
 use saffron_sim::loop_controller::ControllerKind;
 use saffron_sim::robustness::{Outcome, Trials, CRITERION};
+use saffron_sim::whole_body_run::StopWhen;
 use saffron_sim::whole_body_scenario::WholeBodyScenario;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::io::IsTerminal;
+use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
@@ -162,8 +166,30 @@ fn plan(args: &RobustnessArgs) -> Result<Plan, String> {
 /// Per-cell counts of the trials that stood again.
 type Table = BTreeMap<(usize, usize), usize>;
 
-pub fn run(args: &RobustnessArgs) -> Result<String, String> {
+/// The header of the per-trial CSV.
+const CSV_HEADER: &str = "drop,trial,controller,stands_again,tilt_deg_last_s,com_speed_last_s,peak_force_over_weight,saturated_s,lowest_com_m,settling_s";
+
+/// Refuses, before any trial runs, outputs that name the scenario or its model or each other,
+/// or that cannot be written.
+fn check_args_outputs(args: &RobustnessArgs, plan: &Plan) -> Result<(), String> {
+    let mut outputs = Vec::new();
+    outputs.extend(args.csv.as_deref().map(|p| Output::file("--csv", p)));
+    outputs.extend(args.plot.as_deref().map(|p| Output::file("--plot", p)));
+    outputs.extend(
+        args.replay_dir
+            .as_deref()
+            .map(|p| Output::directory("--replay-dir", p)),
+    );
+    let model = plan.templates.first().map(|s| s.model.as_path());
+    let inputs: Vec<&Path> = std::iter::once(args.scenario.as_path())
+        .chain(model)
+        .collect();
+    check_outputs(&outputs, &inputs)
+}
+
+pub fn run(args: &RobustnessArgs, interrupt: &Interrupt) -> Result<String, CliError> {
     let plan = plan(args)?;
+    check_args_outputs(args, &plan)?;
     let trials: Vec<Trial> = (0..args.drops.len())
         .flat_map(|drop| {
             (0..plan.controllers.len()).flat_map(move |controller| {
@@ -175,38 +201,69 @@ pub fn run(args: &RobustnessArgs) -> Result<String, String> {
             })
         })
         .collect();
-    let outcomes = run_trials(&plan, args, &trials)?;
-    let mut csv = String::from("drop,trial,controller,stands_again,tilt_deg_last_s,com_speed_last_s,peak_force_over_weight,saturated_s,lowest_com_m,settling_s\n");
+    let mut csv = args
+        .csv
+        .as_deref()
+        .map(StreamedFile::create)
+        .transpose()
+        .map_err(CliError::Failed)?;
+    if let Some(file) = csv.as_mut() {
+        file.write(|out| writeln!(out, "{CSV_HEADER}"))
+            .map_err(CliError::Failed)?;
+    }
+    let finished = run_trials(&plan, args, &trials, interrupt, csv)?;
     let mut table = Table::new();
-    for (trial, o) in trials.iter().zip(&outcomes) {
-        let _ = writeln!(
-            csv,
-            "{},{},{},{},{:.2},{:.4},{:.2},{:.3},{:.4},{:.3}",
-            args.drops[trial.drop],
-            trial.index,
-            plan.controllers[trial.controller].name(),
-            o.stands_again,
-            o.tilt_deg,
-            o.com_speed,
-            o.peak_force_ratio,
-            o.saturated_s,
-            o.lowest_com,
-            o.settling_s
-        );
+    for (trial, o) in trials
+        .iter()
+        .zip(&finished)
+        .filter_map(|(t, o)| Some((t, o.as_ref()?)))
+    {
         *table.entry((trial.drop, trial.controller)).or_insert(0) += usize::from(o.stands_again);
     }
-    if let Some(path) = &args.csv {
-        write_atomically(path, |tmp| {
-            std::fs::write(tmp, &csv).map_err(|e| e.to_string())
-        })?;
+    let done = finished.iter().flatten().count();
+    if done < trials.len() {
+        return Err(CliError::Interrupted(format!(
+            "{}: interrupted after {done} of {} trials{}",
+            plan.name,
+            trials.len(),
+            if args.csv.is_some() {
+                "; the CSV holds the finished ones"
+            } else {
+                ""
+            }
+        )));
     }
     if let Some(path) = &args.plot {
-        write_atomically(path, |tmp| plot(tmp, &plan, args, &table))?;
+        write_atomically(path, |tmp| plot(tmp, &plan, args, &table)).map_err(CliError::Failed)?;
     }
     if args.json {
         return Ok(json(&plan, args, &table));
     }
     Ok(markdown(&plan, args, &table))
+}
+
+/// One trial's CSV row.
+fn csv_row(
+    out: &mut impl std::io::Write,
+    plan: &Plan,
+    args: &RobustnessArgs,
+    trial: &Trial,
+    o: &Outcome,
+) -> std::io::Result<()> {
+    writeln!(
+        out,
+        "{},{},{},{},{:.2},{:.4},{:.2},{:.3},{:.4},{:.3}",
+        args.drops[trial.drop],
+        trial.index,
+        plan.controllers[trial.controller].name(),
+        o.stands_again,
+        o.tilt_deg,
+        o.com_speed,
+        o.peak_force_ratio,
+        o.saturated_s,
+        o.lowest_com,
+        o.settling_s
+    )
 }
 
 /// The shortest decimal string of a drop height ("0.8", "1", "0.05").
@@ -285,33 +342,87 @@ fn progress(done: usize, total: usize, started: Instant) {
     }
 }
 
-/// Runs every trial on all cores, each built when a worker takes it.
+/// The trials' results as they come in, and the CSV they stream to in trial order.
+struct Results {
+    /// Per trial: not run yet (`None`), or its outcome (`Ok(None)`: stopped by a signal).
+    outcomes: Vec<Option<Result<Option<Outcome>, String>>>,
+    /// Trials `0..written` are settled: their rows are in the CSV (if finished).
+    written: usize,
+    csv: Option<StreamedFile>,
+    /// The first error writing the CSV.
+    csv_error: Option<String>,
+}
+
+impl Results {
+    /// Writes the rows of the settled trials after the last written one. With `all`, also the
+    /// finished trials after a gap (at the end of a stopped run).
+    fn stream(&mut self, plan: &Plan, args: &RobustnessArgs, trials: &[Trial], all: bool) {
+        while self.written < self.outcomes.len() {
+            let outcome = match &self.outcomes[self.written] {
+                Some(Ok(outcome)) => outcome.as_ref(),
+                None | Some(Err(_)) if all => None,
+                _ => break,
+            };
+            if let (Some(o), Some(file)) = (outcome, self.csv.as_mut()) {
+                let trial = &trials[self.written];
+                let written = file.write(|out| csv_row(out, plan, args, trial, o));
+                if let Err(e) = written.and_then(|()| file.flush()) {
+                    self.csv_error.get_or_insert(e);
+                }
+            }
+            self.written += 1;
+        }
+    }
+}
+
+/// Runs every trial on all cores, each built when a worker takes it, streaming each finished
+/// trial's row to `csv` in trial order. A signal stops the trials at their current step; the
+/// outcome of each trial that finished is returned, `None` for the others.
 fn run_trials(
     plan: &Plan,
     args: &RobustnessArgs,
     trials: &[Trial],
-) -> Result<Vec<Outcome>, String> {
+    interrupt: &Interrupt,
+    csv: Option<StreamedFile>,
+) -> Result<Vec<Option<Outcome>>, CliError> {
     let next = AtomicUsize::new(0);
     let done = AtomicUsize::new(0);
-    let results = Mutex::new(vec![Ok(Outcome::default()); trials.len()]);
+    let results = Mutex::new(Results {
+        outcomes: vec![None; trials.len()],
+        written: 0,
+        csv,
+        csv_error: None,
+    });
     let show = std::io::stderr().is_terminal();
     let workers = std::thread::available_parallelism().map_or(1, |n| n.get());
     let started = Instant::now();
+    let stop = || interrupt.raised();
     std::thread::scope(|scope| {
         for _ in 0..workers {
             scope.spawn(|| loop {
+                if stop() {
+                    break;
+                }
                 let i = next.fetch_add(1, Ordering::Relaxed);
                 let Some(&trial) = trials.get(i) else { break };
                 let drop = args.drops[trial.drop];
                 let outcome = match &args.replay_dir {
                     None => plan
-                        .run(trial.controller, drop, args.seed, trial.index, args.push)
+                        .run_until(
+                            trial.controller,
+                            drop,
+                            args.seed,
+                            trial.index,
+                            args.push,
+                            &stop,
+                        )
                         .map_err(|e| e.to_string()),
-                    Some(dir) => replay_failed(dir, plan, trial, drop, args),
+                    Some(dir) => replay_failed(dir, plan, trial, drop, args, &stop),
                 }
                 .map_err(|e| format!("{}: {e}", plan.name));
                 if let Ok(mut r) = results.lock() {
-                    r[i] = outcome;
+                    r.outcomes[i] = Some(outcome);
+                    r.stream(plan, args, trials, false);
                 }
                 let finished = done.fetch_add(1, Ordering::Relaxed) + 1;
                 if show {
@@ -320,10 +431,24 @@ fn run_trials(
             });
         }
     });
-    results
+    let mut results = results
         .into_inner()
-        .map_err(|_| "a trial panicked".to_string())?
+        .map_err(|_| CliError::Failed("a trial panicked".into()))?;
+    results.stream(plan, args, trials, true);
+    if let Some(e) = results.csv_error.take() {
+        return Err(CliError::Failed(e));
+    }
+    if let Some(file) = results.csv.take() {
+        file.finish().map_err(CliError::Failed)?;
+    }
+    results
+        .outcomes
         .into_iter()
+        .map(|o| match o {
+            Some(Ok(outcome)) => Ok(outcome),
+            Some(Err(e)) => Err(CliError::Input(e)),
+            None => Ok(None),
+        })
         .collect()
 }
 
@@ -335,7 +460,8 @@ fn replay_failed(
     trial: Trial,
     drop: f64,
     args: &RobustnessArgs,
-) -> Result<Outcome, String> {
+    stop: &dyn Fn() -> bool,
+) -> Result<Option<Outcome>, String> {
     let scenario = &plan.scenario(trial.controller, drop, args.seed, trial.index, args.push);
     let controller = plan.controllers[trial.controller].name();
     let title = format!(
@@ -343,13 +469,17 @@ fn replay_failed(
         plan.name, trial.index
     );
     let (run, recording) =
-        record_whole_body(scenario, &title, DEFAULT_FPS).map_err(|e| e.to_string())?;
+        record_whole_body_observed(scenario, &title, DEFAULT_FPS, &mut StopWhen(stop))
+            .map_err(|e| e.to_string())?;
+    if run.interrupted {
+        return Ok(None);
+    }
     let judged = plan.judge(&run, scenario);
     if !judged.stands_again {
         let file = format!("{controller}_drop-{drop}_trial-{}.html", trial.index);
         crate::replay::write_replay(&dir.join(file), &recording)?;
     }
-    Ok(judged)
+    Ok(Some(judged))
 }
 
 fn plot(path: &Path, plan: &Plan, args: &RobustnessArgs, table: &Table) -> Result<(), String> {

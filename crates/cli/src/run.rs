@@ -1,17 +1,24 @@
 //! `saffron run`: a scenario file through its simulator, to CSV and an SVG plot.
 //!
-//! Output files are written next to their target and renamed into place, so a failed run never
-//! leaves a half-written file. A simulation that stops early keeps what it computed up to then.
+//! Outputs are checked before the run starts ([`check_outputs`]) and written next to their
+//! target, then renamed into place, so a failed run never leaves a half-written file. A
+//! whole-body run streams its CSV rows as it computes them. A simulation that stops early — a
+//! failure, or SIGINT/SIGTERM ([`Interrupt`]) — keeps what it computed up to then.
 
+use crate::interrupt::Interrupt;
+use crate::output::{check_outputs, write_atomically, Output, StreamedFile};
 use crate::plot::{plot_saff, plot_whole_body};
 use crate::CliError;
 use clap::Args;
-use saffron_replay::{record_saff, record_whole_body, Recording, DEFAULT_FPS};
-use saffron_sim::saff_run::{run_saff, SaffRun};
-use saffron_sim::scenario::SaffScenario;
-use saffron_sim::whole_body_run::{run_whole_body, WholeBodyRow, WholeBodyRun};
+use saffron_replay::{record_saff, record_whole_body_observed, Recording, DEFAULT_FPS};
+use saffron_sim::saff_run::{run_saff_until, SaffRun};
+use saffron_sim::scenario::{ModelSource, SaffScenario};
+use saffron_sim::whole_body_run::{
+    run_whole_body_observed, setup, RunObserver, WholeBodyRow, WholeBodyRun, CSV_HEADER,
+};
 use saffron_sim::whole_body_scenario::{is_whole_body, WholeBodyScenario};
 use std::fmt::Write as _;
+use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 #[derive(Args)]
@@ -39,46 +46,33 @@ impl RunArgs {
         self.replay.is_some() || self.record.is_some()
     }
 
-    /// Refuses outputs (CSV, plot, replay, recording) that name the scenario file.
-    fn check_outputs(&self) -> Result<(), CliError> {
-        let outputs = [&self.csv, &self.plot, &self.replay, &self.record];
-        for out in outputs.into_iter().flatten() {
-            crate::replay::not_an_input(out, &[&self.scenario]).map_err(CliError::Input)?;
-        }
-        Ok(())
+    /// Refuses, before anything runs, outputs (CSV, plot, replay, recording) that name the
+    /// scenario or its model or each other, or that cannot be written.
+    fn check_outputs(&self, model: Option<&Path>) -> Result<(), CliError> {
+        let flags = [
+            ("--csv", &self.csv),
+            ("--plot", &self.plot),
+            ("--replay", &self.replay),
+            ("--record", &self.record),
+        ];
+        let outputs: Vec<Output> = flags
+            .iter()
+            .filter_map(|(flag, path)| path.as_deref().map(|p| Output::file(flag, p)))
+            .collect();
+        let inputs: Vec<&Path> = std::iter::once(self.scenario.as_path())
+            .chain(model)
+            .collect();
+        check_outputs(&outputs, &inputs).map_err(CliError::Input)
     }
-}
-
-/// Writes a file through a temporary sibling and a rename (creating missing directories).
-pub(crate) fn write_atomically(
-    path: &Path,
-    write: impl FnOnce(&Path) -> Result<(), String>,
-) -> Result<(), String> {
-    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-    }
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().to_string())
-        .unwrap_or_default();
-    let tmp = path.with_file_name(format!(".{name}.tmp"));
-    let result = write(&tmp).and_then(|()| std::fs::rename(&tmp, path).map_err(|e| e.to_string()));
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result.map_err(|e| format!("{}: {e}", path.display()))
 }
 
 fn write_csv(
     path: &Path,
     write: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> std::io::Result<()>,
 ) -> Result<(), String> {
-    write_atomically(path, |tmp| {
-        let file = std::fs::File::create(tmp).map_err(|e| e.to_string())?;
-        let mut out = std::io::BufWriter::new(file);
-        write(&mut out).map_err(|e| e.to_string())?;
-        std::io::Write::flush(&mut out).map_err(|e| e.to_string())
-    })
+    let mut file = StreamedFile::create(path)?;
+    file.write(write)?;
+    file.finish()
 }
 
 /// A few lines a person reads first: the tracking error at the end, the events, the extremes.
@@ -115,18 +109,28 @@ fn summary(scenario: &SaffScenario, run: &SaffRun) -> String {
     text
 }
 
-pub fn run(args: &RunArgs) -> Result<String, CliError> {
+pub fn run(args: &RunArgs, interrupt: &Interrupt) -> Result<String, CliError> {
     let text = std::fs::read_to_string(&args.scenario).unwrap_or_default();
     if is_whole_body(&text) {
-        return run_whole_body_scenario(args);
+        return run_whole_body_scenario(args, interrupt);
     }
     let scenario =
         SaffScenario::load(&args.scenario).map_err(|e| CliError::Input(e.to_string()))?;
-    args.check_outputs()?;
+    let model = match &scenario.model {
+        ModelSource::Urdf(path) => Some(path.as_path()),
+        ModelSource::BuiltinSaff => None,
+    };
+    args.check_outputs(model)?;
     let name = args.scenario.display().to_string();
-    let run = run_saff(&scenario).map_err(|e| CliError::Input(format!("{name}: {e}")))?;
+    let stop = || interrupt.raised();
+    let run =
+        run_saff_until(&scenario, &stop).map_err(|e| CliError::Input(format!("{name}: {e}")))?;
+    if let Some(path) = &args.csv {
+        write_csv(path, |out| run.write_csv(out)).map_err(CliError::Failed)?;
+    }
     let last_t = run.rows.last().map_or(0.0, |r| r.t);
-    let mut outputs = Outputs::new(args, &name, scenario.controller.name(), &run.error, last_t);
+    let ended = Ended::of(&run.error, run.interrupted, last_t);
+    let mut outputs = Outputs::new(args, &name, scenario.controller.name(), ended);
     if args.records() {
         let title = outputs.title();
         let recording = record_saff(&scenario, &run, &title, DEFAULT_FPS)
@@ -134,10 +138,27 @@ pub fn run(args: &RunArgs) -> Result<String, CliError> {
         outputs.recording = Some(recording);
     }
     outputs.write(
-        |out| run.write_csv(out),
         |title, tmp| plot_saff(&run, title, tmp),
         || summary(&scenario, &run),
     )
+}
+
+/// How a run ended before its last step, and the last time it reached.
+#[derive(Clone, Copy)]
+enum Ended<'a> {
+    Completed,
+    Failed(&'a str, f64),
+    Interrupted(f64),
+}
+
+impl<'a> Ended<'a> {
+    fn of(error: &'a Option<String>, interrupted: bool, last_t: f64) -> Self {
+        match (error, interrupted) {
+            (Some(e), _) => Ended::Failed(e, last_t),
+            (None, true) => Ended::Interrupted(last_t),
+            (None, false) => Ended::Completed,
+        }
+    }
 }
 
 /// What every run writes: the CSV and plot asked for, then its summary, or its error if it
@@ -146,26 +167,20 @@ struct Outputs<'a> {
     args: &'a RunArgs,
     name: &'a str,
     controller: &'a str,
-    /// The error and the last time reached, for a run that stopped early.
-    stopped: Option<(&'a str, f64)>,
+    /// How the run ended.
+    ended: Ended<'a>,
     /// The run's recording, for `--replay` and `--record`.
     recording: Option<Recording>,
 }
 
 impl<'a> Outputs<'a> {
-    /// The outputs of the run of `args`: `error` if it stopped early, after `last_t`.
-    fn new(
-        args: &'a RunArgs,
-        name: &'a str,
-        controller: &'a str,
-        error: &'a Option<String>,
-        last_t: f64,
-    ) -> Self {
+    /// The outputs of the run of `args`, which ended as `ended`.
+    fn new(args: &'a RunArgs, name: &'a str, controller: &'a str, ended: Ended<'a>) -> Self {
         Outputs {
             args,
             name,
             controller,
-            stopped: error.as_deref().map(|e| (e, last_t)),
+            ended,
             recording: None,
         }
     }
@@ -175,15 +190,13 @@ impl<'a> Outputs<'a> {
         format!("{} — {}", self.name, self.controller)
     }
 
+    /// Writes the plot and the replay outputs (the CSV is written before), then says how the
+    /// run ended: its summary, or why it stopped early.
     fn write(
         &self,
-        csv: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> std::io::Result<()>,
         plot: impl FnOnce(&str, &Path) -> Result<(), String>,
         summary: impl FnOnce() -> String,
     ) -> Result<String, CliError> {
-        if let Some(path) = &self.args.csv {
-            write_csv(path, csv).map_err(CliError::Failed)?;
-        }
         if let Some(path) = &self.args.plot {
             let title = self.title();
             write_atomically(path, |tmp| plot(&title, tmp)).map_err(CliError::Failed)?;
@@ -199,40 +212,89 @@ impl<'a> Outputs<'a> {
                 wrote.push(crate::replay::wrote(path));
             }
         }
-        match self.stopped {
-            Some((e, t)) => Err(CliError::Failed(format!(
+        match self.ended {
+            Ended::Failed(e, t) => Err(CliError::Failed(format!(
                 "{}: simulation stopped at t = {t} s: {e}",
                 self.name
             ))),
-            None => Ok(wrote
+            Ended::Interrupted(t) => Err(CliError::Interrupted(format!(
+                "{}: interrupted at t = {t} s; the outputs hold the run up to there",
+                self.name
+            ))),
+            Ended::Completed => Ok(wrote
                 .into_iter()
                 .fold(summary(), |text, line| text + "\n" + &line)),
         }
     }
 }
 
-/// A whole-body scenario (one with a `[robot]` table) through rapier.
-fn run_whole_body_scenario(args: &RunArgs) -> Result<String, CliError> {
+/// A whole-body scenario (one with a `[robot]` table) through rapier, its CSV rows streamed as
+/// they are computed.
+fn run_whole_body_scenario(args: &RunArgs, interrupt: &Interrupt) -> Result<String, CliError> {
     let scenario =
         WholeBodyScenario::load(&args.scenario).map_err(|e| CliError::Input(e.to_string()))?;
-    args.check_outputs()?;
+    args.check_outputs(Some(&scenario.model))?;
     let name = args.scenario.display().to_string();
     let input = |e: saffron_sim::saff_run::RunError| CliError::Input(format!("{name}: {e}"));
     let title = format!("{name} — {}", scenario.controller.name());
+    let mut stream = RowStream::new(args.csv.as_deref(), interrupt).map_err(CliError::Failed)?;
     let (run, recording) = if args.records() {
-        let (run, recording) = record_whole_body(&scenario, &title, DEFAULT_FPS).map_err(input)?;
+        let (run, recording) =
+            record_whole_body_observed(&scenario, &title, DEFAULT_FPS, &mut stream)
+                .map_err(input)?;
         (run, Some(recording))
     } else {
-        (run_whole_body(&scenario).map_err(input)?, None)
+        let setup = setup(&scenario).map_err(input)?;
+        (
+            run_whole_body_observed(&scenario, &setup, &mut stream).map_err(input)?,
+            None,
+        )
     };
+    stream.finish().map_err(CliError::Failed)?;
     let last_t = run.rows.last().map_or(0.0, |r| r.t);
-    let mut outputs = Outputs::new(args, &name, scenario.controller.name(), &run.error, last_t);
+    let ended = Ended::of(&run.error, run.interrupted, last_t);
+    let mut outputs = Outputs::new(args, &name, scenario.controller.name(), ended);
     outputs.recording = recording;
     outputs.write(
-        |out| run.write_csv(out),
         |title, tmp| plot_whole_body(&run, title, tmp),
         || whole_body_summary(&scenario, &run),
     )
+}
+
+/// The whole-body run's observer: each row to the CSV as it is computed, and a stop when a
+/// signal arrives.
+struct RowStream<'a> {
+    csv: Option<StreamedFile>,
+    interrupt: &'a Interrupt,
+}
+
+impl<'a> RowStream<'a> {
+    /// Opens the CSV (if any) and writes its header.
+    fn new(csv: Option<&Path>, interrupt: &'a Interrupt) -> Result<Self, String> {
+        let mut csv = csv.map(StreamedFile::create).transpose()?;
+        if let Some(file) = csv.as_mut() {
+            file.write(|out| writeln!(out, "{CSV_HEADER}"))?;
+        }
+        Ok(RowStream { csv, interrupt })
+    }
+
+    /// Completes the CSV: every row written is whole, and the file is renamed into place.
+    fn finish(self) -> Result<(), String> {
+        self.csv.map_or(Ok(()), StreamedFile::finish)
+    }
+}
+
+impl RunObserver for RowStream<'_> {
+    fn row(&mut self, row: &WholeBodyRow) -> Result<(), String> {
+        match self.csv.as_mut() {
+            Some(file) => file.write(|out| row.write_csv(out)),
+            None => Ok(()),
+        }
+    }
+
+    fn stop(&self) -> bool {
+        self.interrupt.raised()
+    }
 }
 
 fn whole_body_summary(scenario: &WholeBodyScenario, run: &WholeBodyRun) -> String {

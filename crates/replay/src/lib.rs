@@ -23,4 +23,4 @@ pub use recording::{
     RecordingError, Series, DEFAULT_FPS, FORMAT, POSITION_UNIT, QUATERNION_UNIT, VERSION,
 };
 pub use saff::{record_saff, FOOT_BOX, TRUNK_BOX};
-pub use whole_body::record_whole_body;
+pub use whole_body::{record_whole_body, record_whole_body_observed};

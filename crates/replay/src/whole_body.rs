@@ -10,7 +10,10 @@ use rapier3d_f64::parry::transformation::try_convex_hull;
 use saffron_multibody::{self as mb, Data, JointKind, Model};
 use saffron_sim::rapier::{visual_shapes_from_urdf, LinkShapeOptions, Shape};
 use saffron_sim::saff_run::RunError;
-use saffron_sim::whole_body_run::{run_whole_body_observed, setup, Setup, WholeBodyRun};
+use saffron_sim::whole_body_run::{
+    run_whole_body_observed, setup, RunObserver, Setup, StepView, Unobserved, WholeBodyRow,
+    WholeBodyRun,
+};
 use saffron_sim::whole_body_scenario::WholeBodyScenario;
 
 /// The state and the ground's forces at one displayed frame.
@@ -36,13 +39,45 @@ pub fn record_whole_body(
     title: &str,
     fps: f64,
 ) -> Result<(WholeBodyRun, Recording), RunError> {
+    record_whole_body_observed(scenario, title, fps, &mut Unobserved)
+}
+
+/// [`record_whole_body`], showing the run to `observer` as well (e.g. to stream its rows or to
+/// stop it on a signal; a stopped run is recorded up to there).
+pub fn record_whole_body_observed(
+    scenario: &WholeBodyScenario,
+    title: &str,
+    fps: f64,
+    observer: &mut impl RunObserver,
+) -> Result<(WholeBodyRun, Recording), RunError> {
     let setup = setup(scenario)?;
-    let rate = FrameRate::new(scenario.dt, fps);
-    let mut frames = Vec::new();
-    let mut last = None;
-    let mut step = 0;
-    let run = run_whole_body_observed(scenario, &setup, |view| {
-        let frame = || Frame {
+    let mut recorder = Recorder {
+        stride: FrameRate::new(scenario.dt, fps).stride,
+        frames: Vec::new(),
+        last: None,
+        step: 0,
+        observer,
+    };
+    let run = run_whole_body_observed(scenario, &setup, &mut recorder)?;
+    let (stride, mut frames) = (recorder.stride, recorder.frames);
+    frames.extend(recorder.last);
+    let recording = recording(scenario, &setup, &run, &frames, stride, title)?;
+    Ok((run, recording))
+}
+
+/// Keeps every `stride`-th state as a displayed frame, and the last one, while passing the run
+/// on to `observer`.
+struct Recorder<'a, O> {
+    stride: usize,
+    frames: Vec<Frame>,
+    last: Option<Frame>,
+    step: usize,
+    observer: &'a mut O,
+}
+
+impl<O: RunObserver> RunObserver for Recorder<'_, O> {
+    fn state(&mut self, view: &StepView) {
+        let frame = Frame {
             t: view.t,
             q: view.q.clone(),
             forces: view
@@ -52,17 +87,23 @@ pub fn record_whole_body(
                 .map(|c| (c.body, c.normal_force))
                 .collect(),
         };
-        if step % rate.stride == 0 {
-            frames.push(frame());
-            last = None;
+        if self.step % self.stride == 0 {
+            self.frames.push(frame);
+            self.last = None;
         } else {
-            last = Some(frame());
+            self.last = Some(frame);
         }
-        step += 1;
-    })?;
-    frames.extend(last);
-    let recording = recording(scenario, &setup, &run, &frames, rate.stride, title)?;
-    Ok((run, recording))
+        self.step += 1;
+        self.observer.state(view);
+    }
+
+    fn row(&mut self, row: &WholeBodyRow) -> Result<(), String> {
+        self.observer.row(row)
+    }
+
+    fn stop(&self) -> bool {
+        self.observer.stop()
+    }
 }
 
 fn recording(

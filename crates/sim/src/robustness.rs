@@ -5,7 +5,9 @@
 
 use crate::loop_controller::ControllerKind;
 use crate::saff_run::RunError;
-use crate::whole_body_run::{run_whole_body, setup, WholeBodyRow, WholeBodyRun};
+use crate::whole_body_run::{
+    run_whole_body, run_whole_body_observed, setup, StopWhen, WholeBodyRow, WholeBodyRun,
+};
 use crate::whole_body_scenario::{Perturbation, WholeBodyScenario};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
@@ -213,6 +215,22 @@ impl Trials {
     ) -> Result<Outcome, RunError> {
         let scenario = self.scenario(controller, drop, seed, index, push);
         run_whole_body(&scenario).map(|run| self.judge(&run, &scenario))
+    }
+
+    /// [`Self::run`], asking `stop` before every step; `None` when it stopped the trial (an
+    /// unfinished trial is not judged).
+    pub fn run_until(
+        &self,
+        controller: usize,
+        drop: f64,
+        seed: u64,
+        index: usize,
+        push: f64,
+        stop: &dyn Fn() -> bool,
+    ) -> Result<Option<Outcome>, RunError> {
+        let scenario = self.scenario(controller, drop, seed, index, push);
+        let run = run_whole_body_observed(&scenario, &setup(&scenario)?, &mut StopWhen(stop))?;
+        Ok((!run.interrupted).then(|| self.judge(&run, &scenario)))
     }
 
     /// The scenario that [`Self::run`] runs for these arguments.

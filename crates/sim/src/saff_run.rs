@@ -56,6 +56,9 @@ pub struct SaffRun {
     pub lift_offs: Vec<f64>,
     /// Set when the simulation stopped early; `rows` hold everything up to then.
     pub error: Option<String>,
+    /// The caller's `stop` ended the run ([`run_saff_until`]); `rows` hold everything up to
+    /// then.
+    pub interrupted: bool,
 }
 
 impl SaffRun {
@@ -170,6 +173,15 @@ pub fn scenario_gains(scenario: &SaffScenario, params: &SaffParams) -> SaffGains
 
 /// Runs a scenario to its end (or to the first simulation error, kept in [`SaffRun::error`]).
 pub fn run_saff(scenario: &SaffScenario) -> Result<SaffRun, RunError> {
+    run_saff_until(scenario, &|| false)
+}
+
+/// [`run_saff`], asking `stop` before every step: `true` ends the run there, marked
+/// [`SaffRun::interrupted`].
+pub fn run_saff_until(
+    scenario: &SaffScenario,
+    stop: &dyn Fn() -> bool,
+) -> Result<SaffRun, RunError> {
     let (model, params) = scenario_model(scenario)?;
     let gains = scenario_gains(scenario, &params);
     let controller = SaffController::new(&model, scenario.controller, gains)
@@ -182,8 +194,8 @@ pub fn run_saff(scenario: &SaffScenario) -> Result<SaffRun, RunError> {
         reference: scenario.reference,
     };
     match scenario.simulator {
-        Simulator::Exact => run.exact(scenario),
-        Simulator::Rapier => run.rapier(scenario),
+        Simulator::Exact => run.exact(scenario, stop),
+        Simulator::Rapier => run.rapier(scenario, stop),
     }
 }
 
@@ -233,7 +245,11 @@ impl Controlled {
         SaffState::standing((m1 + m2) * scenario.initial_z_r / m1)
     }
 
-    fn exact(&mut self, scenario: &SaffScenario) -> Result<SaffRun, RunError> {
+    fn exact(
+        &mut self,
+        scenario: &SaffScenario,
+        stop: &dyn Fn() -> bool,
+    ) -> Result<SaffRun, RunError> {
         let ground = match scenario.ground {
             Some((at, drop)) => Ground::breaking(at, drop),
             None => Ground::firm(),
@@ -254,6 +270,10 @@ impl Controlled {
             let steps = (scenario.duration / scenario.dt).round() as usize;
             let mut records = vec![sim.record(&mut policy)?];
             for _ in 0..steps {
+                if stop() {
+                    run.interrupted = true;
+                    break;
+                }
                 match sim.step(&mut policy) {
                     Ok(record) => {
                         run.landings.extend(record.landed_at);
@@ -282,7 +302,11 @@ impl Controlled {
 
     /// The same scenario in rapier: trunk and foot as bodies on vertical prismatic joints, the
     /// foot a small box on the ground, the torque held over each step (a sampled controller).
-    fn rapier(&mut self, scenario: &SaffScenario) -> Result<SaffRun, RunError> {
+    fn rapier(
+        &mut self,
+        scenario: &SaffScenario,
+        stop: &dyn Fn() -> bool,
+    ) -> Result<SaffRun, RunError> {
         let foot = self.model.frames[self.model.frame_id("foot").expect("checked SAFF model")]
             .body
             .expect("foot moves");
@@ -336,6 +360,10 @@ impl Controlled {
             let row = self.row(t, &state, tau, w_foot)?;
             run.rows.push(row);
             if step == steps {
+                break;
+            }
+            if stop() {
+                run.interrupted = true;
                 break;
             }
             if let Err(e) = sim

@@ -5,6 +5,9 @@ use crate::whole_body_scenario::Sole;
 use nalgebra::Vector3;
 use saffron_multibody::Data;
 
+/// The sole rectangle's corners, as signs of its half length and half width, in turn.
+const SOLE_CORNERS: [(f64, f64); 4] = [(1.0, 1.0), (1.0, -1.0), (-1.0, -1.0), (-1.0, 1.0)];
+
 /// Reusable buffers for the support polygon of up to `feet` soles (no allocation per step).
 #[derive(Clone, Debug)]
 pub struct SupportPolygon {
@@ -33,7 +36,7 @@ impl SupportPolygon {
                 continue;
             }
             let placement = &data.o_m_f[frame];
-            for (sx, sy) in [(1.0, 1.0), (1.0, -1.0), (-1.0, -1.0), (-1.0, 1.0)] {
+            for (sx, sy) in SOLE_CORNERS {
                 let corner = placement.act_point(&Vector3::new(
                     sx * self.half_length,
                     sy * self.half_width,
@@ -43,6 +46,24 @@ impl SupportPolygon {
             }
         }
         convex_hull(&mut self.corners, &mut self.hull);
+    }
+
+    /// Height of the lowest corner of the sole of contact frame `frame` (placement in
+    /// `data.o_m_f`).
+    pub fn lowest_corner(&self, data: &Data, frame: usize) -> f64 {
+        let placement = &data.o_m_f[frame];
+        SOLE_CORNERS
+            .iter()
+            .map(|&(sx, sy)| {
+                placement
+                    .act_point(&Vector3::new(
+                        sx * self.half_length,
+                        sy * self.half_width,
+                        0.0,
+                    ))
+                    .z
+            })
+            .fold(f64::INFINITY, f64::min)
     }
 
     /// Whether `(x, y)` lies inside the polygon (on its boundary counts); false when no foot

@@ -84,6 +84,39 @@ pub struct WholeBodyRow {
     pub sim_us: f64,
 }
 
+impl WholeBodyRow {
+    /// The row as one CSV line under [`CSV_HEADER`].
+    pub fn write_csv(&self, out: &mut impl Write) -> std::io::Result<()> {
+        let r = self;
+        let status = if r.qp_path == QpPath::Failed {
+            "failed"
+        } else {
+            "ok"
+        };
+        writeln!(
+            out,
+            "{},{},{},{},{},{},{},{},{},{status},{},{:.2},{},{},{},{},{},{}",
+            r.t,
+            r.com.x,
+            r.com.y,
+            r.com.z,
+            r.base_roll,
+            r.base_pitch,
+            r.rel_error,
+            r.max_tau_ratio,
+            r.feet_in_contact,
+            r.qp_path.name(),
+            r.cycle_us,
+            r.com_velocity.x,
+            r.com_velocity.y,
+            r.com_velocity.z,
+            r.ground_force,
+            u8::from(r.com_over_support),
+            r.other_contacts
+        )
+    }
+}
+
 /// The rows of a run and its events.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct WholeBodyRun {
@@ -93,6 +126,8 @@ pub struct WholeBodyRun {
     pub landing: Option<f64>,
     /// Set when the run stopped early; `rows` hold everything up to then.
     pub error: Option<String>,
+    /// The observer stopped the run ([`RunObserver::stop`]); `rows` hold everything up to then.
+    pub interrupted: bool,
     /// The controller's sampling caps and its sampled loop's spectral radii.
     pub loop_design: Option<LoopDesign>,
 }
@@ -107,35 +142,7 @@ impl WholeBodyRun {
 
     pub fn write_csv(&self, out: &mut impl Write) -> std::io::Result<()> {
         writeln!(out, "{CSV_HEADER}")?;
-        for r in &self.rows {
-            let status = if r.qp_path == QpPath::Failed {
-                "failed"
-            } else {
-                "ok"
-            };
-            writeln!(
-                out,
-                "{},{},{},{},{},{},{},{},{},{status},{},{:.2},{},{},{},{},{},{}",
-                r.t,
-                r.com.x,
-                r.com.y,
-                r.com.z,
-                r.base_roll,
-                r.base_pitch,
-                r.rel_error,
-                r.max_tau_ratio,
-                r.feet_in_contact,
-                r.qp_path.name(),
-                r.cycle_us,
-                r.com_velocity.x,
-                r.com_velocity.y,
-                r.com_velocity.z,
-                r.ground_force,
-                u8::from(r.com_over_support),
-                r.other_contacts
-            )?;
-        }
-        Ok(())
+        self.rows.iter().try_for_each(|r| r.write_csv(out))
     }
 
     /// How many cycles took each allocation path: (closed form, clarabel, failed).
@@ -436,7 +443,9 @@ pub fn run_whole_body_with(
     setup: &Setup,
     mut visit: impl FnMut(f64, &DVector<f64>, &DVector<f64>),
 ) -> Result<WholeBodyRun, RunError> {
-    run_whole_body_observed(scenario, setup, |step| visit(step.t, step.q, step.v))
+    run_whole_body_observed(scenario, setup, &mut |step: &StepView| {
+        visit(step.t, step.q, step.v)
+    })
 }
 
 /// What [`run_whole_body_observed`] shows of one step, before the controller acts on it.
@@ -448,12 +457,69 @@ pub struct StepView<'a> {
     pub contacts: &'a [BodyContact],
 }
 
-/// [`run_whole_body_with`], handing every step's state and ground contacts to `observe` (e.g.
-/// to record the motion for a replay).
+/// What a caller sees of a run while it goes, and how it ends it early. Every method has a
+/// default that does nothing; a closure `FnMut(&StepView)` is an observer of the states.
+pub trait RunObserver {
+    /// Each step's state and ground contacts, before the controller acts on it.
+    fn state(&mut self, _step: &StepView) {}
+    /// Each row, once its step is taken (e.g. to stream it to a file). An error stops the run
+    /// and is kept in [`WholeBodyRun::error`].
+    fn row(&mut self, _row: &WholeBodyRow) -> Result<(), String> {
+        Ok(())
+    }
+    /// Asked before every step: `true` ends the run there, marked
+    /// [`WholeBodyRun::interrupted`].
+    fn stop(&self) -> bool {
+        false
+    }
+}
+
+impl<F: FnMut(&StepView)> RunObserver for F {
+    fn state(&mut self, step: &StepView) {
+        self(step)
+    }
+}
+
+/// An observer that sees nothing and never stops the run.
+pub struct Unobserved;
+
+impl RunObserver for Unobserved {}
+
+/// An observer that sees nothing and stops the run once its function returns `true` (e.g. on a
+/// signal).
+pub struct StopWhen<F: Fn() -> bool>(pub F);
+
+impl<F: Fn() -> bool> RunObserver for StopWhen<F> {
+    fn stop(&self) -> bool {
+        (self.0)()
+    }
+}
+
+/// A foot whose lowest sole corner is this close to the ground at the start stands on it, m.
+const ON_GROUND_AT_START: f64 = 1e-3;
+
+/// Which feet (contact frames) stand on the ground (z = 0) at configuration `q`: their lowest
+/// sole corner within [`ON_GROUND_AT_START`] of it.
+fn feet_on_ground(
+    model: &Model,
+    data: &mut Data,
+    q: &DVector<f64>,
+    feet: &[usize],
+    support: &SupportPolygon,
+) -> Vec<bool> {
+    mb::forward_kinematics_positions(model, data, q.as_slice());
+    mb::update_frame_placements(model, data);
+    feet.iter()
+        .map(|&f| support.lowest_corner(data, f) <= ON_GROUND_AT_START)
+        .collect()
+}
+
+/// [`run_whole_body_with`], showing the run to `observer` step by step (e.g. to record the
+/// motion for a replay, to stream the rows, to stop on a signal).
 pub fn run_whole_body_observed(
     scenario: &WholeBodyScenario,
     setup: &Setup,
-    mut observe: impl FnMut(&StepView),
+    observer: &mut impl RunObserver,
 ) -> Result<WholeBodyRun, RunError> {
     let (model, feet) = (&setup.model, &setup.feet);
     let mut sim = setup.simulator(scenario)?;
@@ -477,11 +543,16 @@ pub fn run_whole_body_observed(
     let mut airborne = false;
     let mut foot_forces = vec![0.0; feet.len()];
     let mut support = SupportPolygon::new(&scenario.sole, feet.len());
-    for _ in 0..=steps {
+    let standing_at_start = feet_on_ground(model, &mut data, sim.state().0, feet, &support);
+    for step in 0..=steps {
+        if observer.stop() {
+            run.interrupted = true;
+            break;
+        }
         let t = sim.time();
         let (q, v) = sim.state();
         let contacts = sim.contacts();
-        observe(&StepView { t, q, v, contacts });
+        observer.state(&StepView { t, q, v, contacts });
         let offset = com_offset(scenario, t);
         for (force, &body) in foot_forces.iter_mut().zip(&foot_bodies) {
             *force = sim
@@ -513,9 +584,17 @@ pub fn run_whole_body_observed(
                 .filter(|c| c.in_contact && foot_bodies.contains(&c.body) == foot)
                 .count()
         };
-        let (feet_in_contact, other_contacts) = (touching(true), touching(false));
+        // Before the first step the simulator has no contacts yet: the feet that start on the
+        // ground stand.
+        let feet_in_contact = if step == 0 {
+            standing_at_start.iter().filter(|&&s| s).count()
+        } else {
+            touching(true)
+        };
+        let loaded = |i: usize| foot_forces[i] > 0.0 || (step == 0 && standing_at_start[i]);
+        let other_contacts = touching(false);
         let ground_force = sim.contacts().iter().map(|c| c.normal_force.z).sum();
-        support.set(&data, feet, |i| foot_forces[i] > 0.0);
+        support.set(&data, feet, loaded);
         let after_break = run.break_time.is_some_and(|tb| t > tb);
         airborne |= after_break && feet_in_contact == 0;
         if airborne && run.landing.is_none() && feet_in_contact > 0 {
@@ -548,6 +627,10 @@ pub fn run_whole_body_observed(
         let stepped = sim.apply_joint_torques(&tau_full).and_then(|()| sim.step());
         if let Some(row) = run.rows.last_mut() {
             row.sim_us = start.elapsed().as_secs_f64() * 1e6;
+            if let Err(e) = observer.row(row) {
+                run.error = Some(e);
+                break;
+            }
         }
         if let Err(e) = stepped {
             run.error = Some(e.to_string());

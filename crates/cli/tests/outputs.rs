@@ -1,0 +1,347 @@
+//! No output costs the user data: outputs that name an input or each other, or that cannot be
+//! written, are refused before anything runs; rows are streamed as they are computed; SIGINT
+//! and SIGTERM stop a run at its current step with every file complete, exit code 130.
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+mod common;
+
+use common::{repo, saffron};
+
+fn out_dir(name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join("outputs")
+        .join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// A copy of the biped's URDF and a whole-body scenario of `duration` s on it, in `dir`.
+fn biped_scenario(dir: &Path, duration: f64, ground: &str) -> (PathBuf, PathBuf) {
+    let model = dir.join("biped.urdf");
+    std::fs::copy(repo("models/biped.urdf"), &model).unwrap();
+    let scenario = dir.join("biped.toml");
+    std::fs::write(
+        &scenario,
+        format!(
+            r#"model = "biped.urdf"
+root = "free-flyer"
+simulator = "rapier"
+duration = {duration}
+[robot]
+feet = ["left_sole", "right_sole"]
+sole = {{ length = 0.20, width = 0.12 }}
+[controller]
+kind = "rcf"
+{ground}
+"#
+        ),
+    )
+    .unwrap();
+    (scenario, model)
+}
+
+/// Asserts exit code 2, one line naming every piece, nothing on stdout, and `untouched` files
+/// as they were.
+fn assert_refused(args: &[&str], expected: &[&str], untouched: &[&Path]) {
+    let before: Vec<Vec<u8>> = untouched
+        .iter()
+        .map(|p| std::fs::read(p).unwrap())
+        .collect();
+    let out = saffron(args);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+    assert!(out.stdout.is_empty(), "{args:?}: stdout");
+    assert_eq!(stderr.trim_end().lines().count(), 1, "{args:?}: {stderr}");
+    for piece in expected {
+        assert!(
+            stderr.contains(piece),
+            "{args:?}: should name '{piece}': {stderr}"
+        );
+    }
+    for (path, before) in untouched.iter().zip(before) {
+        assert_eq!(std::fs::read(path).unwrap(), before, "{}", path.display());
+    }
+}
+
+#[test]
+fn outputs_naming_an_input_or_each_other_are_refused_before_running() {
+    let dir = out_dir("names");
+    let (scenario, model) = biped_scenario(&dir, 0.05, "");
+    let (s, m) = (scenario.to_str().unwrap(), model.to_str().unwrap());
+    let csv = dir.join("out.csv");
+    let c = csv.to_str().unwrap();
+    for flag in ["--csv", "--plot", "--replay", "--record"] {
+        assert_refused(
+            &["run", s, flag, m],
+            &[flag, "biped.urdf", "is an input"],
+            &[&scenario, &model],
+        );
+    }
+    assert_refused(
+        &["run", s, "--csv", c, "--plot", c],
+        &["--plot", "--csv", "same file"],
+        &[&scenario, &model],
+    );
+    // The same file through another spelling of its path.
+    let other = format!("{}/./out.csv", dir.display());
+    assert_refused(
+        &["run", s, "--csv", c, "--record", &other],
+        &["--record", "same file"],
+        &[&scenario, &model],
+    );
+    assert!(!csv.exists(), "nothing written");
+    let (fall, _) = biped_scenario(
+        &out_dir("names_fall"),
+        2.5,
+        "[ground]\nbreaks_at = 1.0\ndrop = 0.1",
+    );
+    let f = fall.to_str().unwrap();
+    let fall_model = fall.with_file_name("biped.urdf");
+    for (flag, path) in [("--csv", f), ("--plot", fall_model.to_str().unwrap())] {
+        assert_refused(
+            &[
+                "robustness",
+                f,
+                "--trials",
+                "1",
+                "--drops",
+                "0",
+                "--controllers",
+                "rcf",
+                flag,
+                path,
+            ],
+            &[flag, "is an input"],
+            &[&fall, &fall_model],
+        );
+    }
+    assert_refused(
+        &[
+            "robustness",
+            f,
+            "--trials",
+            "1",
+            "--drops",
+            "0",
+            "--controllers",
+            "rcf",
+            "--csv",
+            c,
+            "--plot",
+            c,
+        ],
+        &["--plot", "same file"],
+        &[&fall],
+    );
+}
+
+#[test]
+fn unwritable_output_directories_are_refused_before_simulating() {
+    let dir = out_dir("unwritable");
+    let (scenario, model) = biped_scenario(&dir, 0.05, "");
+    let (s, _) = (scenario.to_str().unwrap(), model.to_str().unwrap());
+    // A directory that cannot be created: its parent is a file (root may write anywhere else).
+    let blocked = format!("{}/out.csv", model.display());
+    assert_refused(
+        &["run", s, "--csv", &blocked],
+        &["--csv", "cannot create"],
+        &[&model],
+    );
+    assert_refused(
+        &["run", s, "--plot", dir.to_str().unwrap()],
+        &["--plot", "is a directory"],
+        &[],
+    );
+    let (fall, fall_model) = biped_scenario(
+        &out_dir("unwritable_fall"),
+        2.5,
+        "[ground]\nbreaks_at = 1.0\ndrop = 0.1",
+    );
+    let f = fall.to_str().unwrap();
+    let replays = format!("{}/replays", fall_model.display());
+    assert_refused(
+        &[
+            "robustness",
+            f,
+            "--trials",
+            "1",
+            "--drops",
+            "0",
+            "--controllers",
+            "rcf",
+            "--replay-dir",
+            &replays,
+        ],
+        &["--replay-dir", "cannot create"],
+        &[&fall_model],
+    );
+    let blocked = format!("{}/trials.csv", fall_model.display());
+    assert_refused(
+        &[
+            "robustness",
+            f,
+            "--trials",
+            "1",
+            "--drops",
+            "0",
+            "--controllers",
+            "rcf",
+            "--csv",
+            &blocked,
+        ],
+        &["--csv", "cannot create"],
+        &[&fall_model],
+    );
+}
+
+/// Waits until `path` has at least `lines` lines (the run streams them), at most a minute.
+fn wait_for_lines(child: &mut Child, path: &Path, lines: usize) {
+    let start = Instant::now();
+    loop {
+        let n = std::fs::read_to_string(path).map_or(0, |t| t.lines().count());
+        if n >= lines {
+            return;
+        }
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the run ended before {lines} lines reached {}",
+            path.display()
+        );
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "no rows streamed"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+/// Sends `signal` (e.g. "INT") to the child and returns its exit code and stderr.
+fn signal(child: Child, signal: &str) -> (Option<i32>, String) {
+    let sent = Command::new("kill")
+        .args([&format!("-{signal}"), &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(sent.success());
+    let out = child.wait_with_output().unwrap();
+    (
+        out.status.code(),
+        String::from_utf8_lossy(&out.stderr).to_string(),
+    )
+}
+
+fn spawn(args: &[&str]) -> Child {
+    Command::new(env!("CARGO_BIN_EXE_saffron"))
+        .args(args)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
+/// Every line of `text` has as many fields as its header; returns the number of rows.
+fn whole_rows(text: &str) -> usize {
+    let mut lines = text.lines();
+    let fields = lines.next().expect("header").split(',').count();
+    lines
+        .map(|l| assert_eq!(l.split(',').count(), fields, "a whole row: {l}"))
+        .count()
+}
+
+#[test]
+fn a_signal_stops_a_run_at_its_step_and_keeps_every_row_streamed() {
+    for sig in ["INT", "TERM"] {
+        let dir = out_dir(&format!("signal_run_{sig}"));
+        let (scenario, _) = biped_scenario(&dir, 600.0, "");
+        let csv = dir.join("out.csv");
+        let svg = dir.join("out.svg");
+        let mut child = spawn(&[
+            "run",
+            scenario.to_str().unwrap(),
+            "--csv",
+            csv.to_str().unwrap(),
+            "--plot",
+            svg.to_str().unwrap(),
+        ]);
+        // The rows reach the file while the run goes (its temporary sibling until the end).
+        wait_for_lines(&mut child, &dir.join(".out.csv.tmp"), 200);
+        let (code, stderr) = signal(child, sig);
+        assert_eq!(code, Some(130), "{sig}: {stderr}");
+        assert!(stderr.contains("interrupted at t = "), "{sig}: {stderr}");
+        let rows = whole_rows(&std::fs::read_to_string(&csv).unwrap());
+        assert!((200..600_000).contains(&rows), "{sig}: {rows} rows");
+        assert!(std::fs::read_to_string(&svg).unwrap().contains("<svg"));
+        assert!(
+            !dir.join(".out.csv.tmp").exists(),
+            "{sig}: renamed into place"
+        );
+    }
+}
+
+#[test]
+fn a_signal_stops_the_robustness_benchmark_and_keeps_the_finished_trials() {
+    let dir = out_dir("signal_robustness");
+    let (fall, _) = biped_scenario(&dir, 2.5, "[ground]\nbreaks_at = 1.0\ndrop = 0.1");
+    let csv = dir.join("trials.csv");
+    let mut child = spawn(&[
+        "robustness",
+        fall.to_str().unwrap(),
+        "--trials",
+        "1000",
+        "--drops",
+        "0",
+        "--controllers",
+        "joint-impedance",
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
+    wait_for_lines(&mut child, &dir.join(".trials.csv.tmp"), 2);
+    let (code, stderr) = signal(child, "INT");
+    assert_eq!(code, Some(130), "{stderr}");
+    assert!(stderr.contains("interrupted after"), "{stderr}");
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let rows = whole_rows(&text);
+    assert!((1..1000).contains(&rows), "{rows} trials kept");
+    let trials: Vec<usize> = text
+        .lines()
+        .skip(1)
+        .map(|l| {
+            assert!(
+                l.starts_with("0,") && l.contains(",joint-impedance,"),
+                "{l}"
+            );
+            l.split(',').nth(1).unwrap().parse().unwrap()
+        })
+        .collect();
+    assert!(
+        trials.windows(2).all(|w| w[0] < w[1]),
+        "in trial order: {trials:?}"
+    );
+}
+
+#[test]
+fn the_first_row_reports_the_feet_that_start_on_the_ground() {
+    let dir = out_dir("first_row");
+    let (scenario, _) = biped_scenario(&dir, 0.01, "");
+    let csv = dir.join("out.csv");
+    let out = saffron(&[
+        "run",
+        scenario.to_str().unwrap(),
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let column = header.iter().position(|c| *c == "feet_in_contact").unwrap();
+    for row in text.lines().skip(1).take(3) {
+        assert_eq!(row.split(',').nth(column), Some("2"), "{row}");
+    }
+}

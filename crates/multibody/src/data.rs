@@ -1,11 +1,40 @@
 //! Every buffer the algorithms write, allocated once per model (Pinocchio's `Data`).
 
+use crate::error::ShapeMismatch;
 use crate::model::Model;
 use crate::spatial::{Force, Motion, OriginInertia, Se3};
 use nalgebra::{DMatrix, DVector, Matrix3xX, Matrix6, Matrix6xX, Vector3, Vector6};
 
+/// The name [`ShapeMismatch::what`] gives the number of frames.
+pub(crate) const FRAMES: &str = "frames.len()";
+
+/// The sizes of a model that fix the sizes of a [`Data`]'s buffers.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Shape {
+    nv: usize,
+    nq: usize,
+    njoints: usize,
+    frames: usize,
+}
+
+impl Shape {
+    fn of(model: &Model) -> Shape {
+        Shape {
+            nv: model.nv,
+            nq: model.nq,
+            njoints: model.njoints(),
+            frames: model.frames.len(),
+        }
+    }
+}
+
 /// Workspace and results of the algorithms for one [`Model`]. Creating it allocates;
 /// the algorithms then allocate nothing.
+///
+/// A `Data` remembers the sizes of the model it was built for (`nv`, `nq`, the number of
+/// joints and of frames); every algorithm checks them against the model it is given and
+/// panics on a mismatch ([`Data::check_shape`] says so without panicking). A model changed
+/// after `Data::new` — a frame added with [`Model::add_frame`] — needs a new `Data`.
 #[derive(Clone, Debug)]
 pub struct Data {
     /// Placement of each joint frame in its parent body (`liMi`).
@@ -56,9 +85,12 @@ pub struct Data {
     /// `D` of the factorization, and a scratch row `U_k,s D_s`.
     pub(crate) ltdl_diagonal: Vec<f64>,
     pub(crate) ltdl_scratch: Vec<f64>,
+    /// The sizes of the model this `Data` was built for.
+    shape: Shape,
 }
 
 impl Data {
+    /// Every buffer sized for `model`.
     pub fn new(model: &Model) -> Data {
         let nb = model.njoints();
         let nv = model.nv;
@@ -91,6 +123,24 @@ impl Data {
             ltdl: DMatrix::zeros(nv, nv),
             ltdl_diagonal: vec![0.0; nv],
             ltdl_scratch: vec![0.0; nv],
+            shape: Shape::of(model),
+        }
+    }
+
+    /// `Ok` when `model` has the sizes of the model this `Data` was built for; otherwise the
+    /// first size that differs (`nv`, `nq`, the number of joints, the number of frames).
+    /// Costs four comparisons and allocates nothing.
+    pub fn check_shape(&self, model: &Model) -> Result<(), ShapeMismatch> {
+        let (built, given) = (self.shape, Shape::of(model));
+        let sizes = [
+            ("nv", built.nv, given.nv),
+            ("nq", built.nq, given.nq),
+            ("njoints", built.njoints, given.njoints),
+            (FRAMES, built.frames, given.frames),
+        ];
+        match sizes.into_iter().find(|(_, data, model)| data != model) {
+            Some((what, data, model)) => Err(ShapeMismatch { what, data, model }),
+            None => Ok(()),
         }
     }
 }

@@ -1,6 +1,7 @@
 //! Typed errors of model loading and state checking. Each message names the file and the
 //! offending link or joint, on one line.
 
+use std::fmt;
 use std::path::PathBuf;
 use thiserror::Error;
 
@@ -131,4 +132,31 @@ pub enum StateError {
         joint: String,
         norm: f64,
     },
+}
+
+/// A [`crate::Data`] used with a model of other sizes than the one it was built for (another
+/// model, or the same one after [`crate::Model::add_frame`]).
+#[derive(Clone, Copy, Debug, Error, PartialEq, Eq)]
+pub struct ShapeMismatch {
+    /// The size that differs: `nv`, `nq`, `njoints` or `frames.len()`.
+    pub what: &'static str,
+    /// Its value in the model the `Data` was built for.
+    pub data: usize,
+    /// Its value in the model it is used with.
+    pub model: usize,
+}
+
+impl fmt::Display for ShapeMismatch {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let ShapeMismatch { what, data, model } = self;
+        write!(
+            f,
+            "data was built for a model with {what} = {data}, this model has {what} = {model} \
+             (build it with Data::new(&model)"
+        )?;
+        if *what == crate::data::FRAMES {
+            write!(f, " after the last add_frame")?;
+        }
+        write!(f, ")")
+    }
 }

@@ -1,6 +1,7 @@
 //! Articulated-body algorithm for forward dynamics `q̈ = M⁻¹ (τ - h)`
 //! (Featherstone, *RBDA* Table 7.1, `FDab`), in body frames.
 
+use crate::check;
 use crate::data::Data;
 use crate::joint::MotionSubspace;
 use crate::kinematics::{parent_motion, update_placement};
@@ -10,6 +11,11 @@ use crate::spatial::{Force, Motion, Se3};
 use nalgebra::{DVector, Matrix6, Vector6};
 
 /// Forward dynamics: generalized accelerations for torques `tau`, in `data.ddq`.
+///
+/// # Panics
+/// If `q` does not have `model.nq` entries, `v` or `tau` not `model.nv`, or `data` was not
+/// built for a model of `model`'s sizes ([`Data::new`]).
+#[track_caller]
 pub fn aba<'d>(
     model: &Model,
     data: &'d mut Data,
@@ -17,6 +23,10 @@ pub fn aba<'d>(
     v: &[f64],
     tau: &[f64],
 ) -> &'d DVector<f64> {
+    check::data("aba", model, data);
+    check::configuration("aba", "q", model, q);
+    check::tangent("aba", "v", model, v);
+    check::tangent("aba", "tau", model, tau);
     articulated_bodies_forward(model, data, q, v);
     articulated_bodies_backward(model, data, tau);
     accelerations_forward(model, data);

@@ -7,6 +7,7 @@
 //! `k + 1 ..= k + n_k`. Row `k` of `U` is stored as column `k` of a column-major matrix (below
 //! the diagonal), so every inner product runs over one contiguous slice; `D` is kept apart.
 
+use crate::check;
 use crate::data::Data;
 use crate::model::Model;
 
@@ -34,7 +35,12 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 /// For `k` from the leaves up, with `s = k + 1 .. k + n_k` its descendants:
 /// `D_k = M_kk − U_k,s D_s U_k,sᵀ` and, for each ancestor `j`,
 /// `U_jk = (M_jk − U_j,s D_s U_k,sᵀ) / D_k`.
+///
+/// # Panics
+/// If `data` was not built for a model of `model`'s sizes ([`Data::new`]).
+#[track_caller]
 pub fn decompose(model: &Model, data: &mut Data) {
+    check::data("decompose", model, data);
     let n = model.nv;
     let u = data.ltdl.as_mut_slice();
     let m = data.mass_matrix.as_slice();
@@ -59,7 +65,14 @@ pub fn decompose(model: &Model, data: &mut Data) {
 
 /// Solves `M x = b` in place (`x` holds `b` on entry) with the factors of [`decompose`]:
 /// `U y = b`, `z = D⁻¹ y`, `Uᵀ x = z`.
+///
+/// # Panics
+/// If `x` does not have `model.nv` entries or `data` was not built for a model of `model`'s
+/// sizes ([`Data::new`]).
+#[track_caller]
 pub fn solve_in_place(model: &Model, data: &Data, x: &mut [f64]) {
+    check::data("solve_in_place", model, data);
+    check::tangent("solve_in_place", "x", model, x);
     let n = model.nv;
     forward_substitution(model, data, x, (0..n).rev());
     diagonal_and_back_substitution(model, data, x);
@@ -70,7 +83,18 @@ pub fn solve_in_place(model: &Model, data: &Data, x: &mut [f64]) {
 /// `support` too — a DoF none of whose descendants is in the support sums only zeros — so
 /// the first substitution visits the support only (Featherstone, *RBDA* §6.5, "exploiting
 /// sparsity"), with the same sums as the full solve; the second skips the zeros of `z`.
+///
+/// # Panics
+/// If `x` does not have `model.nv` entries, `data` was not built for a model of `model`'s
+/// sizes ([`Data::new`]), or `support` holds a DoF `≥ model.nv`.
+#[track_caller]
 pub fn solve_in_place_on(model: &Model, data: &Data, x: &mut [f64], support: &[usize]) {
+    check::data("solve_in_place_on", model, data);
+    check::tangent("solve_in_place_on", "x", model, x);
+    debug_assert!(
+        support.windows(2).all(|w| w[0] < w[1]),
+        "solve_in_place_on: support is not ascending"
+    );
     forward_substitution(model, data, x, support.iter().rev().copied());
     diagonal_and_back_substitution(model, data, x);
 }

@@ -1,5 +1,6 @@
 //! Centre of mass, its Jacobian and its bias acceleration, from subtree masses.
 
+use crate::check;
 use crate::data::Data;
 use crate::jacobian::compute_joint_jacobians;
 use crate::kinematics::{forward_kinematics_bias, forward_kinematics_positions};
@@ -38,7 +39,14 @@ fn subtree_masses(model: &Model, data: &mut Data) -> f64 {
 }
 
 /// Centre of mass in the world, in `data.com`.
+///
+/// # Panics
+/// If `q` does not have `model.nq` entries or `data` was not built for a model of `model`'s
+/// sizes ([`Data::new`]).
+#[track_caller]
 pub fn center_of_mass(model: &Model, data: &mut Data, q: &[f64]) -> Vector3<f64> {
+    check::data("center_of_mass", model, data);
+    check::configuration("center_of_mass", "q", model, q);
     forward_kinematics_positions(model, data, q);
     subtree_masses(model, data);
     data.com
@@ -46,7 +54,14 @@ pub fn center_of_mass(model: &Model, data: &mut Data, q: &[f64]) -> Vector3<f64>
 
 /// CoM Jacobian `J_com` (3×nv, world axes) in `data.com_jacobian`; also updates `data.com`.
 /// Column `k` of joint `i`: `(m_i S_k,lin + S_k,ang × Σ_i m c) / m` over the subtree of `i`.
+///
+/// # Panics
+/// If `q` does not have `model.nq` entries or `data` was not built for a model of `model`'s
+/// sizes ([`Data::new`]).
+#[track_caller]
 pub fn com_jacobian<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> &'d Matrix3xX<f64> {
+    check::data("com_jacobian", model, data);
+    check::configuration("com_jacobian", "q", model, q);
     compute_joint_jacobians(model, data, q);
     com_jacobian_from_placements(model, data)
 }
@@ -54,7 +69,12 @@ pub fn com_jacobian<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> &'d Mat
 /// [`com_jacobian`] from the placements and joint columns already in `data` (as
 /// [`crate::crba()`] or [`compute_joint_jacobians`] leave them): subtree masses and moments,
 /// CoM and its Jacobian without another pass over the joints' placements.
+///
+/// # Panics
+/// If `data` was not built for a model of `model`'s sizes ([`Data::new`]).
+#[track_caller]
 pub fn com_jacobian_from_placements<'d>(model: &Model, data: &'d mut Data) -> &'d Matrix3xX<f64> {
+    check::data("com_jacobian_from_placements", model, data);
     let mass = subtree_masses(model, data);
     for k in 0..model.nv {
         let body = model.dof_joint[k];
@@ -76,7 +96,12 @@ pub fn com_jacobian_from_placements<'d>(model: &Model, data: &'d mut Data) -> &'
 /// backward pass at rest, summed per subtree). Equals [`crate::gravity_torques`] up to
 /// rounding, without a pass over the joints. Written to and returned from
 /// `data.gravity_torques`.
+///
+/// # Panics
+/// If `data` was not built for a model of `model`'s sizes ([`Data::new`]).
+#[track_caller]
 pub fn gravity_torques_from_subtrees<'d>(model: &Model, data: &'d mut Data) -> &'d DVector<f64> {
+    check::data("gravity_torques_from_subtrees", model, data);
     let g = model.gravity;
     for k in 0..model.nv {
         let body = model.dof_joint[k];
@@ -92,7 +117,15 @@ pub fn gravity_torques_from_subtrees<'d>(model: &Model, data: &'d mut Data) -> &
 
 /// CoM bias acceleration `J̇_com v` (world), in `data.com_bias_acceleration`: the mass-weighted
 /// classical acceleration of every body's centre of mass with q̈ = 0.
+///
+/// # Panics
+/// If `q` does not have `model.nq` entries, `v` not `model.nv`, or `data` was not built for a
+/// model of `model`'s sizes ([`Data::new`]).
+#[track_caller]
 pub fn com_bias_acceleration(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) -> Vector3<f64> {
+    check::data("com_bias_acceleration", model, data);
+    check::configuration("com_bias_acceleration", "q", model, q);
+    check::tangent("com_bias_acceleration", "v", model, v);
     forward_kinematics_bias(model, data, q, v);
     let mass = subtree_masses(model, data);
     let mut sum = Vector3::zeros();

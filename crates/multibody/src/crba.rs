@@ -4,6 +4,7 @@
 //! `M[j, k] = S_jᵀ (I^c_i S_k)` needs no transform along the support chain, and only the
 //! entries of ancestor pairs are visited (branch-induced sparsity).
 
+use crate::check;
 use crate::data::Data;
 use crate::jacobian::joint_column;
 use crate::jacobian::update_joint_columns;
@@ -14,7 +15,14 @@ use nalgebra::DMatrix;
 
 /// Placements, world joint columns and the composite inertia `data.ycrb[i]` of every subtree
 /// (world frame, about the world origin).
+///
+/// # Panics
+/// If `q` does not have `model.nq` entries or `data` was not built for a model of `model`'s
+/// sizes ([`Data::new`]).
+#[track_caller]
 pub fn composite_inertias(model: &Model, data: &mut Data, q: &[f64]) {
+    check::data("composite_inertias", model, data);
+    check::configuration("composite_inertias", "q", model, q);
     for i in 0..model.njoints() {
         update_placement(model, data, i, q);
         update_joint_columns(model, data, i);
@@ -29,7 +37,14 @@ pub fn composite_inertias(model: &Model, data: &mut Data, q: &[f64]) {
 }
 
 /// Joint-space inertia matrix `M(q)` (full, symmetric) in `data.mass_matrix`.
+///
+/// # Panics
+/// If `q` does not have `model.nq` entries or `data` was not built for a model of `model`'s
+/// sizes ([`Data::new`]).
+#[track_caller]
 pub fn crba<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> &'d DMatrix<f64> {
+    check::data("crba", model, data);
+    check::configuration("crba", "q", model, q);
     composite_inertias(model, data, q);
     for k in 0..model.nv {
         let body = model.dof_joint[k];

@@ -1,5 +1,6 @@
 //! Configuration integration `q ⊕ v·dt` on the configuration manifold.
 
+use crate::check;
 use crate::joint::JointKind;
 use crate::model::Model;
 use crate::spatial::skew;
@@ -7,7 +8,14 @@ use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
 
 /// `out = q ⊕ v·dt`. The free-flyer moves along the SE(3) exponential of its body twist,
 /// `M ← M exp(v·dt)` (as Pinocchio); other joints add `q̇ dt`.
+///
+/// # Panics
+/// If `q` or `out` does not have `model.nq` entries, or `v` not `model.nv`.
+#[track_caller]
 pub fn integrate(model: &Model, q: &[f64], v: &[f64], dt: f64, out: &mut [f64]) {
+    check::configuration("integrate", "q", model, q);
+    check::tangent("integrate", "v", model, v);
+    check::configuration("integrate", "out", model, out);
     for joint in &model.joints {
         let (iq, iv) = (joint.idx_q, joint.idx_v);
         match joint.kind {

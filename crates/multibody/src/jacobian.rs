@@ -1,6 +1,7 @@
 //! Joint and frame Jacobians. Frame Jacobians are 6×nv, linear rows first, taken at the frame
 //! origin with world-aligned axes (Pinocchio's `LOCAL_WORLD_ALIGNED`).
 
+use crate::check;
 use crate::data::Data;
 use crate::joint::MotionSubspace;
 use crate::kinematics::{frame_placement, update_placement};
@@ -42,7 +43,14 @@ pub(crate) fn update_joint_columns(model: &Model, data: &mut Data, i: usize) {
 
 /// Placements and the world-frame joint Jacobian columns of every DoF (`data.joint_jacobian`):
 /// everything the frame Jacobians need, in one pass.
+///
+/// # Panics
+/// If `q` does not have `model.nq` entries or `data` was not built for a model of `model`'s
+/// sizes ([`Data::new`]).
+#[track_caller]
 pub fn compute_joint_jacobians(model: &Model, data: &mut Data, q: &[f64]) {
+    check::data("compute_joint_jacobians", model, data);
+    check::configuration("compute_joint_jacobians", "q", model, q);
     for i in 0..model.njoints() {
         update_placement(model, data, i, q);
         update_joint_columns(model, data, i);
@@ -68,7 +76,15 @@ pub(crate) fn last_dof(model: &Model, body: usize) -> usize {
 
 /// Frame Jacobian (6×nv, `LOCAL_WORLD_ALIGNED`) of frame `frame_id` into `out`, after
 /// [`compute_joint_jacobians`]. Only the columns of the frame's support are non-zero.
+///
+/// # Panics
+/// If `frame_id` is not below `model.frames.len()`, `out` does not have `model.nv` columns,
+/// or `data` was not built for a model of `model`'s sizes ([`Data::new`]).
+#[track_caller]
 pub fn frame_jacobian(model: &Model, data: &Data, frame_id: usize, out: &mut Matrix6xX<f64>) {
+    check::data("frame_jacobian", model, data);
+    check::frame("frame_jacobian", model, data, frame_id);
+    check::columns("frame_jacobian", "out", model, out.ncols());
     out.fill(0.0);
     let frame = &model.frames[frame_id];
     let Some(body) = frame.body else { return };
@@ -84,6 +100,12 @@ pub fn frame_jacobian(model: &Model, data: &Data, frame_id: usize, out: &mut Mat
 }
 
 /// Convenience: placements, joint Jacobians and the frame Jacobian of one frame.
+///
+/// # Panics
+/// If `q` does not have `model.nq` entries, `frame_id` is not below `model.frames.len()`,
+/// `out` does not have `model.nv` columns, or `data` was not built for a model of `model`'s
+/// sizes ([`Data::new`]).
+#[track_caller]
 pub fn compute_frame_jacobian(
     model: &Model,
     data: &mut Data,
@@ -91,13 +113,24 @@ pub fn compute_frame_jacobian(
     frame_id: usize,
     out: &mut Matrix6xX<f64>,
 ) {
+    check::data("compute_frame_jacobian", model, data);
+    check::configuration("compute_frame_jacobian", "q", model, q);
+    check::frame("compute_frame_jacobian", model, data, frame_id);
+    check::columns("compute_frame_jacobian", "out", model, out.ncols());
     compute_joint_jacobians(model, data, q);
     frame_jacobian(model, data, frame_id, out);
 }
 
 /// Twist of a frame's origin, world-aligned `[linear; angular]`, from the body twists of the
 /// last [`crate::forward_kinematics_bias`] (`J v` without forming `J`).
+///
+/// # Panics
+/// If `frame_id` is not below `model.frames.len()` or `data` was not built for a model of
+/// `model`'s sizes ([`Data::new`]).
+#[track_caller]
 pub fn frame_velocity(model: &Model, data: &Data, frame_id: usize) -> Vector6<f64> {
+    check::data("frame_velocity", model, data);
+    check::frame("frame_velocity", model, data, frame_id);
     let frame = &model.frames[frame_id];
     let Some(body) = frame.body else {
         return Vector6::zeros();
@@ -112,7 +145,14 @@ pub fn frame_velocity(model: &Model, data: &Data, frame_id: usize) -> Vector6<f6
 
 /// Bias acceleration `J̇ v` of a frame: classical acceleration of its origin with q̈ = 0,
 /// world-aligned axes, `[linear; angular]`. Needs [`crate::forward_kinematics_bias`] first.
+///
+/// # Panics
+/// If `frame_id` is not below `model.frames.len()` or `data` was not built for a model of
+/// `model`'s sizes ([`Data::new`]).
+#[track_caller]
 pub fn frame_bias_acceleration(model: &Model, data: &Data, frame_id: usize) -> Vector6<f64> {
+    check::data("frame_bias_acceleration", model, data);
+    check::frame("frame_bias_acceleration", model, data, frame_id);
     let frame = &model.frames[frame_id];
     let Some(body) = frame.body else {
         return Vector6::zeros();

@@ -1,6 +1,7 @@
 //! Forward kinematics: placements, body twists and body accelerations, one forward pass
 //! over the tree (Featherstone, *RBDA* §4.1).
 
+use crate::check;
 use crate::data::Data;
 use crate::model::Model;
 use crate::spatial::{Motion, Se3};
@@ -28,20 +29,44 @@ pub(crate) fn parent_motion(values: &[Motion], parent: Option<usize>, world: Mot
 }
 
 /// Placements `oMi` of every body.
+///
+/// # Panics
+/// If `q` does not have `model.nq` entries or `data` was not built for a model of `model`'s
+/// sizes ([`Data::new`]).
+#[track_caller]
 pub fn forward_kinematics_positions(model: &Model, data: &mut Data, q: &[f64]) {
+    check::data("forward_kinematics_positions", model, data);
+    check::configuration("forward_kinematics_positions", "q", model, q);
     for i in 0..model.njoints() {
         update_placement(model, data, i, q);
     }
 }
 
 /// Placements, twists `v_i` and accelerations `a_i` (body frames, no gravity) of every body.
+///
+/// # Panics
+/// If `q` does not have `model.nq` entries, `v` or `a` not `model.nv`, or `data` was not
+/// built for a model of `model`'s sizes ([`Data::new`]).
+#[track_caller]
 pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64], v: &[f64], a: &[f64]) {
+    check::data("forward_kinematics", model, data);
+    check::configuration("forward_kinematics", "q", model, q);
+    check::tangent("forward_kinematics", "v", model, v);
+    check::tangent("forward_kinematics", "a", model, a);
     forward_kinematics_impl(model, data, q, v, Some(a));
 }
 
 /// Forward kinematics with zero generalized acceleration: `data.a` then holds the bias
 /// accelerations `J̇ v` of every body.
+///
+/// # Panics
+/// If `q` does not have `model.nq` entries, `v` not `model.nv`, or `data` was not built for a
+/// model of `model`'s sizes ([`Data::new`]).
+#[track_caller]
 pub fn forward_kinematics_bias(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) {
+    check::data("forward_kinematics_bias", model, data);
+    check::configuration("forward_kinematics_bias", "q", model, q);
+    check::tangent("forward_kinematics_bias", "v", model, v);
     forward_kinematics_impl(model, data, q, v, None);
 }
 
@@ -70,7 +95,13 @@ fn forward_kinematics_impl(
 }
 
 /// Placement of every frame in the world from the body placements `data.o_m_i`.
+///
+/// # Panics
+/// If `data` was not built for a model of `model`'s sizes ([`Data::new`]), e.g. a frame was
+/// added to the model after it.
+#[track_caller]
 pub fn update_frame_placements(model: &Model, data: &mut Data) {
+    check::data("update_frame_placements", model, data);
     for (f, frame) in model.frames.iter().enumerate() {
         data.o_m_f[f] = frame_placement(data, frame.body, &frame.placement);
     }
@@ -85,7 +116,12 @@ pub(crate) fn frame_placement(data: &Data, body: Option<usize>, placement: &Se3)
 }
 
 /// Kinetic energy `½ vᵀ M v = Σ ½ v_iᵀ I_i v_i` from the twists of the last forward kinematics.
+///
+/// # Panics
+/// If `data` was not built for a model of `model`'s sizes ([`Data::new`]).
+#[track_caller]
 pub fn kinetic_energy(model: &Model, data: &Data) -> f64 {
+    check::data("kinetic_energy", model, data);
     model
         .inertias
         .iter()

@@ -13,9 +13,19 @@
 //!
 //! An immutable [`Model`] comes from [`load_urdf`]; a [`Data`] holds every buffer; the
 //! algorithms take `(&Model, &mut Data, …)` and allocate nothing.
+//!
+//! # Sizes
+//! Every algorithm checks its arguments' sizes on entry, as nalgebra checks dimensions:
+//! configurations have `model.nq` entries, velocities, accelerations and torques `model.nv`,
+//! frame ids are below `model.frames.len()`, and the `Data` was built by [`Data::new`] for a
+//! model of these sizes. A mismatch panics with a message naming the algorithm, the argument
+//! and both sizes (each function's `# Panics`). The checks are a few comparisons and allocate
+//! nothing. Input that comes from users can be checked without panicking first:
+//! [`state::check_configuration`], [`state::check_tangent`], [`Data::check_shape`].
 
 pub mod aba;
 pub mod centroidal;
+mod check;
 pub mod cholesky;
 pub mod com;
 pub mod crba;
@@ -37,7 +47,7 @@ pub use centroidal::centroidal_momentum_matrix;
 pub use com::{center_of_mass, com_bias_acceleration, com_jacobian};
 pub use crba::crba;
 pub use data::Data;
-pub use error::{LoadWarning, ModelError, StateError};
+pub use error::{LoadWarning, ModelError, ShapeMismatch, StateError};
 pub use integrate::integrate;
 pub use jacobian::{
     compute_frame_jacobian, compute_joint_jacobians, frame_bias_acceleration, frame_jacobian,

@@ -233,8 +233,19 @@ impl Model {
 
     /// Adds a frame rigidly attached to frame `parent` at `offset` (in `parent`'s axes), e.g. a
     /// sole centre below an ankle link; returns its index. Frames are part of the model: add
-    /// them before creating a [`crate::Data`].
+    /// them before creating a [`crate::Data`]. A `Data` built before no longer fits the model;
+    /// the algorithms refuse it ([`crate::Data::check_shape`]) instead of reading a frame table
+    /// that is one entry short.
+    ///
+    /// # Panics
+    /// If `parent` is not below `self.frames.len()`.
+    #[track_caller]
     pub fn add_frame(&mut self, name: &str, parent: usize, offset: &Se3) -> usize {
+        assert!(
+            parent < self.frames.len(),
+            "add_frame: parent frame {parent} is out of range, the model has {} frames",
+            self.frames.len()
+        );
         let parent = &self.frames[parent];
         let frame = Frame {
             name: name.to_string(),

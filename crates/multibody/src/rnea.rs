@@ -1,6 +1,7 @@
 //! Recursive Newton–Euler inverse dynamics, `τ = M(q) q̈ + h(q, q̇)`
 //! (Featherstone, *RBDA* Table 5.1, algorithm `ID`).
 
+use crate::check;
 use crate::data::Data;
 use crate::kinematics::{parent_motion, update_placement};
 use crate::model::Model;
@@ -8,6 +9,11 @@ use crate::spatial::Motion;
 use nalgebra::DVector;
 
 /// Inverse dynamics `τ = M q̈ + C q̇ + τ_g`, written to and returned from `data.tau`.
+///
+/// # Panics
+/// If `q` does not have `model.nq` entries, `v` or `a` not `model.nv`, or `data` was not
+/// built for a model of `model`'s sizes ([`Data::new`]).
+#[track_caller]
 pub fn rnea<'d>(
     model: &Model,
     data: &'d mut Data,
@@ -15,24 +21,43 @@ pub fn rnea<'d>(
     v: &[f64],
     a: &[f64],
 ) -> &'d DVector<f64> {
+    check::data("rnea", model, data);
+    check::configuration("rnea", "q", model, q);
+    check::tangent("rnea", "v", model, v);
+    check::tangent("rnea", "a", model, a);
     rnea_impl(model, data, q, Some(v), Some(a));
     &data.tau
 }
 
 /// Nonlinear effects `h(q, q̇) = C q̇ + τ_g` (RNEA with q̈ = 0), in `data.nonlinear_effects`.
+///
+/// # Panics
+/// If `q` does not have `model.nq` entries, `v` not `model.nv`, or `data` was not built for a
+/// model of `model`'s sizes ([`Data::new`]).
+#[track_caller]
 pub fn nonlinear_effects<'d>(
     model: &Model,
     data: &'d mut Data,
     q: &[f64],
     v: &[f64],
 ) -> &'d DVector<f64> {
+    check::data("nonlinear_effects", model, data);
+    check::configuration("nonlinear_effects", "q", model, q);
+    check::tangent("nonlinear_effects", "v", model, v);
     rnea_impl(model, data, q, Some(v), None);
     data.nonlinear_effects.copy_from(&data.tau);
     &data.nonlinear_effects
 }
 
 /// Generalized gravity `τ_g(q)` (RNEA with q̇ = q̈ = 0), in `data.gravity_torques`.
+///
+/// # Panics
+/// If `q` does not have `model.nq` entries or `data` was not built for a model of `model`'s
+/// sizes ([`Data::new`]).
+#[track_caller]
 pub fn gravity_torques<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> &'d DVector<f64> {
+    check::data("gravity_torques", model, data);
+    check::configuration("gravity_torques", "q", model, q);
     rnea_impl(model, data, q, None, None);
     data.gravity_torques.copy_from(&data.tau);
     &data.gravity_torques

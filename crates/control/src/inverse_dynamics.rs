@@ -45,10 +45,9 @@
 //! are tracked with `τ` alone, as TSID does after removing its contacts, except the CoM, whose
 //! acceleration in flight is gravity's whatever the torques: its rows get weight 0 there.
 
+use crate::checks::{check_finite_inputs, check_gain, check_sizes};
 use crate::contact_wrench::LINEAR_ROWS;
-use crate::task_force::{
-    actuated_dofs, check_finite_inputs, effort_limits, ContactConstraints, ControlError,
-};
+use crate::task_force::{actuated_dofs, effort_limits, ContactConstraints, ControlError};
 use crate::whole_body::{actuated_joint_names, trunk_frame, WholeBodyConfig, WholeBodyGains};
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3, Vector6};
 use saffron_multibody::spatial::{log3, Se3};
@@ -120,6 +119,33 @@ impl InverseDynamicsGains {
             wrench_weight: 1e-5,
             torque_weight: 1e-8,
         }
+    }
+
+    /// Every gain and weight is finite, or [`ControlError::NonFiniteGain`] names the first
+    /// that is not.
+    pub fn check(&self) -> Result<(), ControlError> {
+        let gains = [
+            ("com_kp", self.com_kp),
+            ("com_kd[0]", self.com_kd[0]),
+            ("com_kd[1]", self.com_kd[1]),
+            ("orientation_kp", self.orientation_kp),
+            ("orientation_kd", self.orientation_kd),
+            ("foot_kp", self.foot_kp),
+            ("foot_kd", self.foot_kd),
+            ("posture_kp", self.posture_kp),
+            ("posture_kd", self.posture_kd),
+            ("contact_kp", self.contact_kp),
+            ("contact_kd", self.contact_kd),
+            ("com_weight", self.com_weight),
+            ("orientation_weight", self.orientation_weight),
+            ("foot_weight", self.foot_weight),
+            ("posture_weight", self.posture_weight),
+            ("wrench_weight", self.wrench_weight),
+            ("torque_weight", self.torque_weight),
+        ];
+        gains
+            .into_iter()
+            .try_for_each(|(name, value)| check_gain(name, value))
     }
 }
 
@@ -336,6 +362,11 @@ impl InverseDynamicsController {
     /// The controller at `q`: every reference is the task's value there (CoM, trunk rotation,
     /// foot poses, joint angles), every foot active. `config` names the feet, the trunk and
     /// the contact constraints (its RCF gains and period are not used).
+    ///
+    /// # Errors
+    /// [`ControlError::NonFiniteGain`] for a non-finite gain or weight
+    /// ([`InverseDynamicsGains::check`]); the errors of [`Self::compute`]'s state checks for
+    /// `data` and `q`; [`ControlError::Task`] for feet or a trunk the model does not have.
     pub fn new(
         model: &Model,
         data: &mut Data,
@@ -343,6 +374,7 @@ impl InverseDynamicsController {
         gains: InverseDynamicsGains,
         q: &[f64],
     ) -> Result<Self, ControlError> {
+        gains.check()?;
         if config.feet.is_empty() {
             return Err(task_error(0)(TaskError::UnknownFrame(
                 "(no feet given)".into(),
@@ -427,7 +459,7 @@ impl InverseDynamicsController {
             actuated,
             gains,
         };
-        controller.check_state(model, q, &vec![0.0; nv])?;
+        controller.check_state(model, data, q, &vec![0.0; nv])?;
         controller.set_references_at(model, data, q);
         Ok(controller)
     }
@@ -588,21 +620,26 @@ impl InverseDynamicsController {
         &self.com_desired
     }
 
-    /// Sizes and finiteness of a state.
-    fn check_state(&self, model: &Model, q: &[f64], v: &[f64]) -> Result<(), ControlError> {
-        for (what, values, expected) in [("q", q, model.nq), ("v", v, model.nv)] {
-            if values.len() != expected {
-                return Err(ControlError::WrongLength {
-                    what,
-                    expected,
-                    got: values.len(),
-                });
-            }
-        }
+    /// Sizes and finiteness of a state, and the model and `data` it comes with.
+    fn check_state(
+        &self,
+        model: &Model,
+        data: &Data,
+        q: &[f64],
+        v: &[f64],
+    ) -> Result<(), ControlError> {
+        check_sizes(self.accelerations.len(), model, data, q, v)?;
         check_finite_inputs(q, v, &[])
     }
 
     /// One control cycle at `(q, v)`: the actuated torques, in [`Self::actuated`] order.
+    ///
+    /// # Errors
+    /// Before any work, without allocating: [`ControlError::ModelMismatch`] if `model` is not
+    /// of the size the controller was built for; [`ControlError::Data`] if `data` was not built
+    /// for `model`; [`ControlError::WrongLength`] if `q` does not have `model.nq` entries or
+    /// `v` `model.nv`; [`ControlError::NonFiniteInput`] for a non-finite state. Then
+    /// [`ControlError::SingularContacts`] or [`ControlError::NonFiniteTorque`] from the cycle.
     pub fn compute(
         &mut self,
         model: &Model,
@@ -610,7 +647,7 @@ impl InverseDynamicsController {
         q: &[f64],
         v: &[f64],
     ) -> Result<&DVector<f64>, ControlError> {
-        self.check_state(model, q, v)?;
+        self.check_state(model, data, q, v)?;
         update_dynamics(model, data, q, v);
         self.place_lost_feet(data);
         self.update_tasks(model, data, q, v);

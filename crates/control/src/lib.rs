@@ -6,6 +6,7 @@
 //! commanded as pseudo-inputs (eqs. 43–45). [`saff`] builds the paper's three controllers
 //! (Sec. V) from it.
 
+mod checks;
 pub mod consistent_feedback;
 pub mod contact_detection;
 pub mod contact_wrench;

@@ -18,6 +18,7 @@
 //! momentum in flight, the contacts' position drift in stance (which the welded plant never
 //! corrects). [`STABILITY_TOLERANCE`] absorbs what the finite differences make of them.
 
+use crate::checks::check_period;
 use crate::task_force::ControlError;
 use nalgebra::{DMatrix, DVector, Matrix6xX, Quaternion, UnitQuaternion, Vector3};
 use saffron_multibody::spatial::log3;
@@ -76,6 +77,7 @@ pub struct LoopSpectrum {
 /// The spectrum of the sampled loop's one-step Jacobian at `(q, v)`. In stance the map is
 /// taken on the states that keep the contacts still (the others only add eigenvalues at zero,
 /// for velocities the contacts stop, and at one, for position drift the welds never correct).
+/// [`ControlError::BadPeriod`] unless `dt` is finite and positive.
 pub fn spectrum(
     model: &Model,
     plant: &Plant,
@@ -180,6 +182,7 @@ fn radius_by_squaring(matrix: &DMatrix<f64>, k: u32) -> f64 {
 }
 
 /// `∂(δq⁺, v⁺)/∂(δq, v)` (2nv × 2nv) of the sampled loop at `(q, v)`.
+/// [`ControlError::BadPeriod`] unless `dt` is finite and positive.
 pub fn one_step_jacobian(
     model: &Model,
     plant: &Plant,
@@ -188,6 +191,7 @@ pub fn one_step_jacobian(
     v: &[f64],
     policy: &mut impl Policy,
 ) -> Result<DMatrix<f64>, ControlError> {
+    check_period(dt)?;
     let nv = model.nv;
     let mut stepper = Stepper::new(model, plant);
     let (q_ref, v_ref) = stepper.step(policy, dt, q, v)?;

@@ -19,10 +19,11 @@
 //! torques `Sᵀ`-part of `Jᵀ (D x̃̇ + K x̃)` next to an estimated gravity allocation (what whole-body
 //! RCF on an articulated robot needs; see [`Feedback::Passive`]).
 
+use crate::checks::{check_finite_inputs, check_sizes, check_task_gains};
 use crate::consistent_feedback::ConsistentFeedback;
 use crate::contact_wrench::LINEAR_ROWS;
 use nalgebra::{DMatrix, DVector};
-use saffron_multibody::{Data, JointKind, Model};
+use saffron_multibody::{Data, JointKind, Model, ShapeMismatch};
 use saffron_qp::{Allocator, QpData, QpSettings, QpShape, QpStatus};
 use saffron_tasks::mptc::{
     desired_task_force, feedback_task_force, feedforward_task_force, gathered_dots, lyapunov,
@@ -86,6 +87,7 @@ pub enum Feedback {
     Consistent,
 }
 
+/// Why a controller could not be built or could not compute a cycle.
 #[derive(Debug, Error, PartialEq)]
 pub enum ControlError {
     #[error("task {index}: {source}")]
@@ -108,36 +110,28 @@ pub enum ControlError {
         expected: usize,
         got: usize,
     },
+    /// The `Data` passed was built for a model of other sizes.
+    #[error(transparent)]
+    Data(#[from] ShapeMismatch),
+    #[error("the model has nv = {got}, the controller was built for a model with nv = {expected}")]
+    ModelMismatch { expected: usize, got: usize },
+    #[error("dt = {dt} s: the control period must be finite and positive")]
+    BadPeriod { dt: f64 },
+    #[error("gain {name} = {value} is not finite")]
+    NonFiniteGain { name: String, value: f64 },
+    #[error("task {task}: {what} has {got} values, the task has {expected} rows")]
+    GainLength {
+        task: usize,
+        what: &'static str,
+        expected: usize,
+        got: usize,
+    },
     #[error("the active contacts are not independent (J_c M⁻¹ J_cᵀ is singular)")]
     SingularContacts,
     #[error("the tasks of the consistent feedback are not controllable with the planned contacts held (Φ_s is singular)")]
     SingularStanceTasks,
     #[error("joints that move no mass make the task inertia singular: {}; lock them (a scenario's [robot] locked_joints)", joints.join(", "))]
     MasslessJoints { joints: Vec<String> },
-}
-
-/// A cycle's state and references must be finite: the allocation would answer NaN with its
-/// zero fallback, and the torques would hide why.
-pub(crate) fn check_finite_inputs(
-    q: &[f64],
-    v: &[f64],
-    references: &[TaskReference],
-) -> Result<(), ControlError> {
-    let first_bad = |name: &str, values: &[f64]| {
-        values
-            .iter()
-            .position(|value| !value.is_finite())
-            .map(|i| ControlError::NonFiniteInput(format!("{name}[{i}]")))
-    };
-    if let Some(error) = first_bad("q", q).or_else(|| first_bad("v", v)) {
-        return Err(error);
-    }
-    match references.iter().position(|r| !r.is_finite()) {
-        Some(task) => Err(ControlError::NonFiniteInput(format!(
-            "the reference of task {task}"
-        ))),
-        None => Ok(()),
-    }
 }
 
 /// DoFs driven by joint torques: every joint but a free-flyer root and joints whose URDF effort
@@ -400,6 +394,16 @@ impl TaskForceController {
 
     /// One control cycle at `(q, v)`: returns the commanded joint torques `τ_j` (one per
     /// actuated DoF, in [`Self::actuated`] order).
+    ///
+    /// # Errors
+    /// Before any work, without allocating: [`ControlError::References`] if `references` does
+    /// not hold one reference per task; [`ControlError::ModelMismatch`] if `model` is not of
+    /// the size the controller was built for; [`ControlError::Data`] if `data` was not built
+    /// for `model`; [`ControlError::WrongLength`] if `q` does not have `model.nq` entries or
+    /// `v` `model.nv`; [`ControlError::NonFiniteInput`] for a non-finite state or reference;
+    /// [`ControlError::GainLength`] or [`ControlError::NonFiniteGain`] if a task's gains
+    /// ([`Self::tasks`]) do not have one finite value per task row. Then the errors of the
+    /// cycle itself (singular task inertias or allocation, non-finite torques).
     pub fn compute(
         &mut self,
         model: &Model,
@@ -414,7 +418,9 @@ impl TaskForceController {
                 got: references.len(),
             });
         }
+        check_sizes(self.zero_velocity.len(), model, data, q, v)?;
         check_finite_inputs(q, v, references)?;
+        check_task_gains(&self.tasks)?;
         let passive = self.settings.feedback != Feedback::TaskForce;
         // Passive feedback: the allocation sees the robot at rest (gravity only).
         let dynamics_velocity = if passive { &self.zero_velocity[..] } else { v };

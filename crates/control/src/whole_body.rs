@@ -27,6 +27,7 @@
 //! the caps and the loop's spectral radii. Measurements behind this design are in
 //! `docs/flight-stability.md`.
 
+use crate::checks::{check_gain, check_period};
 use crate::sampled_loop::{self, LoopSpectrum, Plant};
 use crate::task_force::{
     actuated_dofs, effort_limits, Allocation, AllocationSettings, ContactConstraints, ControlError,
@@ -129,6 +130,43 @@ impl Default for WholeBodyGains {
             feedback: Feedback::Passive,
             max_flight_gain: 10.0,
         }
+    }
+}
+
+impl WholeBodyGains {
+    /// Every impedance, weight and cap is finite (the sampling design's gain margin too), and
+    /// the flight gain bound is not NaN (it may be infinite: the unblended consistent law), or
+    /// [`ControlError::NonFiniteGain`] names the first that is not.
+    pub fn check(&self) -> Result<(), ControlError> {
+        let margin = match self.sampling {
+            SamplingDesign::Analyzed { gain_margin } => gain_margin,
+            SamplingDesign::Fixed => 1.0,
+        };
+        let gains = [
+            ("com_stiffness", self.com_stiffness),
+            ("com_damping[0]", self.com_damping[0]),
+            ("com_damping[1]", self.com_damping[1]),
+            ("foot_stiffness", self.foot_stiffness),
+            ("foot_damping", self.foot_damping),
+            ("orientation_stiffness", self.orientation_stiffness),
+            ("orientation_damping", self.orientation_damping),
+            ("posture_stiffness", self.posture_stiffness),
+            ("posture_damping", self.posture_damping),
+            ("posture_weight", self.posture_weight),
+            ("damping_cap", self.damping_cap),
+            ("stiffness_cap", self.stiffness_cap),
+            ("sampling.gain_margin", margin),
+        ];
+        gains
+            .into_iter()
+            .try_for_each(|(name, value)| check_gain(name, value))?;
+        if self.max_flight_gain.is_nan() {
+            return Err(ControlError::NonFiniteGain {
+                name: "max_flight_gain".into(),
+                value: self.max_flight_gain,
+            });
+        }
+        Ok(())
     }
 }
 
@@ -417,6 +455,12 @@ impl WholeBodyController {
     /// Builds the controller at the initial state `(q, v)`: the references are the task
     /// values there; the gains are the desired ones under the sampling caps that
     /// [`WholeBodyGains::sampling`] chooses (see [`SamplingDesign`]).
+    ///
+    /// # Errors
+    /// [`ControlError::BadPeriod`] unless `config.dt` is finite and positive;
+    /// [`ControlError::NonFiniteGain`] for a non-finite gain ([`WholeBodyGains::check`]); the
+    /// state errors of [`TaskForceController::compute`] for `data`, `q` and `v`; task errors
+    /// for feet or a trunk the model does not have; [`ControlError::UnstableSampledLoop`].
     pub fn new(
         model: &Model,
         data: &mut Data,
@@ -431,7 +475,7 @@ impl WholeBodyController {
 
     /// [`Self::new`] with the contact estimate over the feet flagged in `planned` only (one
     /// flag per foot; none: the allocation of a free-floating robot, `w = 0`). The tasks stay
-    /// those of all feet.
+    /// those of all feet. Errors as [`Self::new`].
     pub fn with_planned_contacts(
         model: &Model,
         data: &mut Data,
@@ -441,6 +485,8 @@ impl WholeBodyController {
         v: &[f64],
         planned: &[bool],
     ) -> Result<WholeBodyController, ControlError> {
+        check_period(config.dt)?;
+        config.gains.check()?;
         if config.feet.is_empty() {
             return Err(ControlError::Task {
                 index: 0,
@@ -663,6 +709,10 @@ impl WholeBodyController {
 
     /// One control cycle; `com_offset` (with its first two derivatives) shifts the CoM
     /// reference from its initial value. Returns the actuated joint torques.
+    ///
+    /// # Errors
+    /// Those of [`TaskForceController::compute`]: wrong sizes of `q`, `v` or `data`, a
+    /// non-finite state or offset, non-finite gains, and the cycle's own.
     pub fn compute(
         &mut self,
         model: &Model,

@@ -152,6 +152,27 @@ fn bad_scenarios_are_rejected_with_one_line_and_no_output() {
         &["dt = -0.001"],
     );
     assert_rejected(
+        "dt_too_long",
+        &GOOD.replace("dt = 0.001", "dt = 0.3"),
+        &["dt = 0.3", "too long", "unstable"],
+    );
+    assert_rejected(
+        "break_after_the_end",
+        &GOOD.replace(
+            "[initial]",
+            "[ground]\nbreaks_at = 0.5\ndrop = 0.1\n[initial]",
+        ),
+        &["breaks_at = 0.5", "duration"],
+    );
+    assert_rejected(
+        "break_before_the_start",
+        &GOOD.replace(
+            "[initial]",
+            "[ground]\nbreaks_at = -0.1\ndrop = 0.1\n[initial]",
+        ),
+        &["breaks_at = -0.1"],
+    );
+    assert_rejected(
         "zero_duration",
         &GOOD.replace("duration = 0.5", "duration = 0.0"),
         &["duration = 0"],
@@ -225,14 +246,16 @@ fn diverging_simulation_keeps_the_csv_up_to_the_failure() {
     for simulator in ["exact", "rapier"] {
         let dir = out_dir(&format!("diverging_{simulator}"));
         let path = dir.join("diverging.toml");
-        // Gains far beyond what a 1 ms step can integrate: RK4 / semi-implicit Euler blow up.
+        // A reference far beyond any finite motion: the first steps overflow the state.
         let text = GOOD
             .replace(
                 "simulator = \"exact\"",
                 &format!("simulator = \"{simulator}\""),
             )
-            .replace("stiffness = 5000.0", "stiffness = 1.0e12")
-            .replace("damping = 500.0", "damping = 1.0e9");
+            .replace(
+                "[reference]\nz_r = 1.0",
+                "[reference]\nsine = { offset = 1.0, amplitude = 1.0e300, frequency = 0.5 }",
+            );
         std::fs::write(&path, text).unwrap();
         let csv = dir.join("out.csv");
         let out = saffron(&[
@@ -305,6 +328,31 @@ fn bad_whole_body_scenarios_are_rejected_with_one_line_and_no_output() {
         "wb_zero_stiffness_cap",
         &whole_body("stiffness_cap = 0.0", ""),
         &["stiffness_cap"],
+    );
+    assert_rejected(
+        "wb_same_foot_twice",
+        &whole_body("", "").replace("\"right_sole\"]", "\"left_sole\"]"),
+        &["feet", "left_sole", "twice"],
+    );
+    assert_rejected(
+        "wb_two_feet_on_one_body",
+        &whole_body("", "").replace("\"right_sole\"]", "\"left_ankle_roll_link\"]"),
+        &["feet", "left_sole", "left_ankle_roll_link", "same body"],
+    );
+    assert_rejected(
+        "wb_foot_is_the_trunk",
+        &whole_body("", "trunk = \"left_ankle_roll_link\""),
+        &["feet", "left_sole", "trunk", "left_ankle_roll_link"],
+    );
+    assert_rejected(
+        "wb_break_after_the_end",
+        &whole_body("[ground]\nbreaks_at = 0.05\ndrop = 0.1", ""),
+        &["breaks_at = 0.05", "duration"],
+    );
+    assert_rejected(
+        "wb_dt_too_long",
+        &whole_body("", "").replace("duration = 0.05", "duration = 2.0\ndt = 0.3"),
+        &["dt = 0.3", "unstable"],
     );
     assert_rejected(
         "wb_too_many_substeps",

@@ -301,11 +301,29 @@ impl<'m> Stepper<'m> {
             kkt.view_mut((0, row), (nv, 6))
                 .copy_from(&self.frame_jacobian.transpose());
         }
-        let solution = kkt
-            .lu()
-            .solve(&rhs)
-            .ok_or(ControlError::SingularAllocation)?;
-        Ok(solution.rows(0, nv).into_owned())
+        match kkt.lu().solve(&rhs) {
+            Some(solution) => Ok(solution.rows(0, nv).into_owned()),
+            // Contacts that constrain fewer than six directions (e.g. a point foot on a chain
+            // of prismatic joints): the same step on the motions that keep them still.
+            None => self.constrained_velocity(q, &rhs.rows(0, nv).into_owned(), &mass),
+        }
+    }
+
+    /// `v⁺ = V (Vᵀ M V)⁻¹ Vᵀ (M v + dt (τ − h))`, V a basis of the velocities that keep the
+    /// contacts still: the KKT step's solution, also where `J_c` has dependent rows.
+    fn constrained_velocity(
+        &self,
+        q: &[f64],
+        momentum: &DVector<f64>,
+        mass: &DMatrix<f64>,
+    ) -> Result<DVector<f64>, ControlError> {
+        let basis = contact_null_space(&self.plant_model, &self.contacts, q);
+        let reduced_mass = basis.transpose() * mass * &basis;
+        let reduced = reduced_mass
+            .cholesky()
+            .ok_or(ControlError::SingularAllocation)?
+            .solve(&(basis.transpose() * momentum));
+        Ok(basis * reduced)
     }
 }
 

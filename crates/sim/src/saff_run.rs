@@ -6,6 +6,7 @@ use crate::saff::{ExactSaffSim, Ground, SaffParams, SaffState, SimError};
 use crate::scenario::{ModelSource, Reference, SaffScenario, Simulator};
 use nalgebra::Vector3;
 use saffron_control::saff::{SaffController, SaffControllerKind, SaffGains};
+use saffron_control::sampled_loop::{self, Plant};
 use saffron_multibody::{load_urdf, load_urdf_str, Data, LoadOptions, Model, Root};
 use std::cell::RefCell;
 use std::io::Write;
@@ -26,6 +27,12 @@ pub enum RunError {
     Simulation(#[from] SimError),
     #[error("rapier: {0}")]
     Rapier(#[from] RapierError),
+    #[error("dt = {dt} is too long for this model and these gains: the sampled closed loop is unstable (spectral radius {radius:.3} {plant}); shorten dt or lower the [controller] gains")]
+    PeriodTooLong {
+        dt: f64,
+        radius: f64,
+        plant: &'static str,
+    },
 }
 
 /// One row of the CSV: the state at time `t`, what the controller commands there, the contact
@@ -184,8 +191,9 @@ pub fn run_saff_until(
 ) -> Result<SaffRun, RunError> {
     let (model, params) = scenario_model(scenario)?;
     let gains = scenario_gains(scenario, &params);
-    let controller = SaffController::new(&model, scenario.controller, gains)
+    let mut controller = SaffController::new(&model, scenario.controller, gains)
         .map_err(|e| RunError::Controller(e.to_string()))?;
+    check_period(scenario, &model, &params, &mut controller)?;
     let mut run = Controlled {
         model,
         params,
@@ -197,6 +205,55 @@ pub fn run_saff_until(
         Simulator::Exact => run.exact(scenario, stop),
         Simulator::Rapier => run.rapier(scenario, stop),
     }
+}
+
+/// Refuses a period the controller cannot be sampled at: the sampled closed loop at the
+/// initial state (foot welded to the ground, and in flight) must keep its fast modes stable
+/// ([`sampled_loop::spectrum`]).
+fn check_period(
+    scenario: &SaffScenario,
+    model: &Model,
+    params: &SaffParams,
+    controller: &mut SaffController,
+) -> Result<(), RunError> {
+    let initial = standing(params, scenario.initial_z_r);
+    let (q, v) = (initial.q(), initial.v());
+    let mut data = Data::new(model);
+    controller.set_reference(scenario.reference.at(0.0), 0.0);
+    let mut policy = |q: &[f64], v: &[f64], tau: &mut [f64]| {
+        tau[0] = 0.0;
+        tau[1] = controller.torque(model, &mut data, q, v)?;
+        Ok(())
+    };
+    let foot = model.frame_id("foot").expect("checked SAFF model");
+    let plants = [
+        (
+            Plant::Stance {
+                contacts: vec![foot],
+            },
+            "with the foot on the ground",
+        ),
+        (Plant::Flight, "in flight"),
+    ];
+    for (plant, name) in plants {
+        let spectrum = sampled_loop::spectrum(model, &plant, scenario.dt, &q, &v, &mut policy)
+            .map_err(|e| RunError::Controller(e.to_string()))?;
+        if spectrum.fast_radius > 1.0 + sampled_loop::STABILITY_TOLERANCE {
+            return Err(RunError::PeriodTooLong {
+                dt: scenario.dt,
+                radius: spectrum.fast_radius,
+                plant: name,
+            });
+        }
+    }
+    Ok(())
+}
+
+/// The initial state: at rest, foot on the ground, CoM `z_r` above it
+/// (`z_trunk = (m z_com − m2 z_foot) / m1`).
+fn standing(params: &SaffParams, z_r: f64) -> SaffState {
+    let (m1, m2) = (params.m_trunk, params.m_foot);
+    SaffState::standing((m1 + m2) * z_r / m1)
 }
 
 /// The model and the controller of a run, shared by both simulators.
@@ -238,11 +295,9 @@ impl Controlled {
         })
     }
 
-    /// The initial state: at rest, foot on the ground, CoM `z_r` above it
-    /// (`z_trunk = (m z_com − m2 z_foot) / m1`).
+    /// The initial state: at rest, foot on the ground, CoM `z_r` above it.
     fn initial(&self, scenario: &SaffScenario) -> SaffState {
-        let (m1, m2) = (self.params.m_trunk, self.params.m_foot);
-        SaffState::standing((m1 + m2) * scenario.initial_z_r / m1)
+        standing(&self.params, scenario.initial_z_r)
     }
 
     fn exact(

@@ -338,7 +338,13 @@ impl SaffScenario {
                                 "[ground] drop = {drop} must not be negative"
                             )));
                         }
-                        Some((finite(path, "[ground] breaks_at", at)?, drop))
+                        let at = finite(path, "[ground] breaks_at", at)?;
+                        if !(0.0..duration).contains(&at) {
+                            return Err(err(format!(
+                                "[ground] breaks_at = {at} must lie in [0, duration = {duration}) s"
+                            )));
+                        }
+                        Some((at, drop))
                     }
                     (None, None) => None,
                     _ => return Err(err("[ground] breaks_at and drop go together".into())),

@@ -12,6 +12,7 @@ use crate::whole_body_scenario::WholeBodyScenario;
 use nalgebra::{DVector, Matrix3, UnitQuaternion, Vector3};
 use saffron_control::effort_limits;
 use saffron_control::task_force::actuated_dofs;
+use saffron_control::task_force::ControlError;
 use saffron_control::whole_body::{
     LoopDesign, WholeBodyConfig, WholeBodyController, WholeBodyKind,
 };
@@ -251,7 +252,7 @@ impl Setup {
         let q = self.q_nominal.as_slice();
         let mut controller =
             WholeBodyController::new(&self.model, data, &config, kind, q, rest.as_slice())
-                .map_err(|e| RunError::Controller(e.to_string()))?;
+                .map_err(|e| controller_error(scenario, e))?;
         controller.shift_absolute_references(self.stance_displacement(data));
         Ok(controller)
     }
@@ -267,7 +268,7 @@ impl Setup {
         let config = self.controller_config(scenario);
         let q = self.q_nominal.as_slice();
         let mut controller = LoopController::new(&self.model, data, &config, kind, q)
-            .map_err(|e| RunError::Controller(e.to_string()))?;
+            .map_err(|e| controller_error(scenario, e))?;
         let delta = self.stance_displacement(data);
         controller.shift_absolute_references(&self.model, data, self.q.as_slice(), delta);
         Ok(controller)
@@ -286,6 +287,18 @@ impl Setup {
         let mut displacement = perturbed.o_m_f[stance].translation - nominal_stance;
         displacement.z = 0.0;
         displacement
+    }
+}
+
+/// A controller that cannot be built; a sampled loop unstable at every gain cap names the
+/// period, the scenario key to change.
+fn controller_error(scenario: &WholeBodyScenario, e: ControlError) -> RunError {
+    match e {
+        ControlError::UnstableSampledLoop { .. } => RunError::Controller(format!(
+            "dt = {} is too long for this robot: {e}; shorten dt",
+            scenario.dt
+        )),
+        e => RunError::Controller(e.to_string()),
     }
 }
 
@@ -315,6 +328,8 @@ pub fn setup(scenario: &WholeBodyScenario) -> Result<Setup, RunError> {
             })
         })
         .collect::<Result<Vec<_>, _>>()?;
+    check_feet(&model, scenario, &named_feet)
+        .map_err(|e| RunError::Model(format!("{name}: {e}")))?;
     // The contact frames: the feet themselves, or sole centres at the offset below them.
     let offset = Vector3::from(scenario.sole_offset);
     let (feet, contact_frames): (Vec<usize>, Vec<String>) = if offset == Vector3::zeros() {
@@ -387,6 +402,44 @@ pub fn setup(scenario: &WholeBodyScenario) -> Result<Setup, RunError> {
         shapes,
         feet,
     })
+}
+
+/// Refuses feet that cannot be distinct contacts: a frame named twice, two feet on one body, a
+/// foot on the trunk's body or on no moving body at all.
+fn check_feet(model: &Model, scenario: &WholeBodyScenario, feet: &[usize]) -> Result<(), String> {
+    let names = &scenario.feet;
+    let body_name = |body: usize| model.joints[body].name.clone();
+    let trunk = match &scenario.trunk {
+        Some(name) => model.frame_id(name).and_then(|f| model.frames[f].body),
+        None => Some(0),
+    };
+    for (i, &frame) in feet.iter().enumerate() {
+        if names[..i].contains(&names[i]) {
+            return Err(format!("[robot] feet: '{}' is named twice", names[i]));
+        }
+        let Some(body) = model.frames[frame].body else {
+            return Err(format!(
+                "[robot] feet: '{}' is fixed to the world, not on a moving body",
+                names[i]
+            ));
+        };
+        if let Some(j) = (0..i).find(|&j| model.frames[feet[j]].body == Some(body)) {
+            return Err(format!(
+                "[robot] feet: '{}' and '{}' are on the same body (after joint '{}'): one contact",
+                names[j],
+                names[i],
+                body_name(body)
+            ));
+        }
+        if trunk == Some(body) {
+            let trunk_name = scenario.trunk.as_deref().unwrap_or("the root link");
+            return Err(format!(
+                "[robot] feet: '{}' is on the trunk's body ({trunk_name}); a foot must move relative to the trunk",
+                names[i]
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// The free-flyer base's orientation in `q = [x, y, z, qx, qy, qz, qw, …]`.

@@ -357,6 +357,11 @@ impl WholeBodyScenario {
                         "[ground] breaks_at = {at}, drop = {drop}: finite, drop ≥ 0"
                     )));
                 }
+                if !(0.0..duration).contains(&at) {
+                    return Err(err(format!(
+                        "[ground] breaks_at = {at} must lie in [0, duration = {duration}) s"
+                    )));
+                }
                 Some((at, drop))
             }
             Some(GroundTable {

@@ -3,7 +3,7 @@
 //!
 //! Rapier differs by design: soft contacts (a ~0.1 mm penetration under the robot's weight), a
 //! torque held over each 1 ms step instead of continuous control, a landing resolved within one
-//! step, and semi-implicit Euler substeps. The tolerances are the issue's: stance within 3 mm
+//! step, and semi-implicit Euler substeps. The tolerances: stance within 3 mm
 //! after settling, landing within 10 ms, the fall offset `m2 g / k_R` within 15 %.
 
 mod common;

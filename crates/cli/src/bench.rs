@@ -40,6 +40,14 @@ pub struct BenchArgs {
 
 type Algorithm = fn(&Model, &mut Data, &State);
 
+/// Bounded work: most random states, most rounds, and most calls of one algorithm
+/// (states × rounds) a benchmark may ask for.
+const MAX_STATES: usize = 100_000;
+const MAX_ROUNDS: usize = 10_000;
+const MAX_CALLS: usize = 100_000_000;
+/// Most rounds of a scenario benchmark (each replays the whole scenario's states).
+const MAX_SCENARIO_ROUNDS: usize = 1_000;
+
 /// The timed algorithms, by the names `saffron bench` reports.
 const ALGORITHMS: [(&str, Algorithm); 9] = [
     ("fk", |m, d, s| {
@@ -97,22 +105,33 @@ fn time_per_call(
 
 pub fn run(args: &BenchArgs) -> Result<String, String> {
     if args.model.extension().is_some_and(|e| e == "toml") {
+        let rounds = args.rounds.unwrap_or(3);
+        if !(1..=MAX_SCENARIO_ROUNDS).contains(&rounds) {
+            return Err(format!(
+                "--rounds {rounds}: between 1 and {MAX_SCENARIO_ROUNDS} for a scenario"
+            ));
+        }
         return crate::bench_controller::run(
             &args.model,
-            args.rounds.unwrap_or(3).max(1),
+            rounds,
             args.pinocchio.as_deref(),
             args.json,
         );
     }
-    if args.states < 1000 {
+    if !(1000..=MAX_STATES).contains(&args.states) {
         return Err(format!(
-            "--states: {} is below the minimum of 1000",
+            "--states {}: between 1000 and {MAX_STATES}",
             args.states
         ));
     }
     let rounds = args.rounds.unwrap_or(21);
-    if rounds == 0 {
-        return Err("--rounds: must be at least 1".into());
+    if !(1..=MAX_ROUNDS).contains(&rounds) {
+        return Err(format!("--rounds {rounds}: between 1 and {MAX_ROUNDS}"));
+    }
+    if args.states.saturating_mul(rounds) > MAX_CALLS {
+        return Err(format!(
+            "--states × --rounds: at most {MAX_CALLS} calls of each algorithm"
+        ));
     }
     let model = load_model(&args.model, &args.root, &args.load)?;
     let mut rng = StdRng::seed_from_u64(2026);

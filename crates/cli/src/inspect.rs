@@ -34,16 +34,37 @@ pub struct InspectArgs {
     json: bool,
 }
 
-fn rows<R: Dim, C: Dim, S: RawStorage<f64, R, C>>(m: &Matrix<f64, R, C, S>) -> Value {
-    Value::Array(
+/// `m` as JSON rows; an error naming `what` if an entry is not finite (JSON would print it
+/// as `null`).
+fn rows<R: Dim, C: Dim, S: RawStorage<f64, R, C>>(
+    what: &str,
+    m: &Matrix<f64, R, C, S>,
+) -> Result<Value, String> {
+    finite(what, m.iter().copied())?;
+    Ok(Value::Array(
         (0..m.nrows())
             .map(|i| json!(m.row(i).iter().collect::<Vec<_>>()))
             .collect(),
-    )
+    ))
 }
 
-fn vector<R: Dim, S: RawStorage<f64, R>>(v: &Matrix<f64, R, nalgebra::U1, S>) -> Value {
-    json!(v.iter().collect::<Vec<_>>())
+/// `v` as a JSON array, checked as [`rows`] checks.
+fn vector<R: Dim, S: RawStorage<f64, R>>(
+    what: &str,
+    v: &Matrix<f64, R, nalgebra::U1, S>,
+) -> Result<Value, String> {
+    finite(what, v.iter().copied())?;
+    Ok(json!(v.iter().collect::<Vec<_>>()))
+}
+
+/// An error naming `what` and the first entry that is not finite.
+fn finite(what: &str, values: impl Iterator<Item = f64>) -> Result<(), String> {
+    match values.enumerate().find(|(_, x)| !x.is_finite()) {
+        Some((i, x)) => Err(format!(
+            "{what} is not finite at this state (entry {i} is {x})"
+        )),
+        None => Ok(()),
+    }
 }
 
 fn joints(model: &Model) -> Value {
@@ -64,7 +85,7 @@ fn joints(model: &Model) -> Value {
     )
 }
 
-fn frames(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) -> Value {
+fn frames(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) -> Result<Value, String> {
     mb::compute_joint_jacobians(model, data, q);
     mb::update_frame_placements(model, data);
     let mut jacobian = Matrix6xX::zeros(model.nv);
@@ -72,21 +93,23 @@ fn frames(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) -> Value {
     for (id, frame) in model.frames.iter().enumerate() {
         mb::frame_jacobian(model, data, id, &mut jacobian);
         let placement = data.o_m_f[id];
+        let what = |quantity: &str| format!("frame '{}' {quantity}", frame.name);
         out.insert(
             frame.name.clone(),
             json!({
-                "translation": vector(&placement.translation),
-                "rotation": rows(&placement.rotation),
-                "jacobian": rows(&jacobian),
+                "translation": vector(&what("translation"), &placement.translation)?,
+                "rotation": rows(&what("rotation"), &placement.rotation)?,
+                "jacobian": rows(&what("jacobian"), &jacobian)?,
             }),
         );
     }
     mb::forward_kinematics_bias(model, data, q, v);
     for (id, frame) in model.frames.iter().enumerate() {
         let bias = mb::frame_bias_acceleration(model, data, id);
-        out[&frame.name]["bias_acceleration"] = vector(&bias);
+        let what = format!("frame '{}' bias_acceleration", frame.name);
+        out[&frame.name]["bias_acceleration"] = vector(&what, &bias)?;
     }
-    Value::Object(out)
+    Ok(Value::Object(out))
 }
 
 pub fn run(args: &InspectArgs) -> Result<String, String> {
@@ -116,57 +139,59 @@ pub fn run(args: &InspectArgs) -> Result<String, String> {
         return Ok(summary(&model));
     }
     let mut data = Data::new(&model);
+    dynamics(&model, &mut data, q, v, a.as_ref(), tau.as_ref()).map_err(with_file)
+}
+
+/// The `--json` output: every quantity at the state, each checked finite.
+fn dynamics(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    v: &[f64],
+    a: Option<&DVector<f64>>,
+    tau: Option<&DVector<f64>>,
+) -> Result<String, String> {
     let mut out = Map::new();
     out.insert("robot".into(), json!(model.name));
     out.insert("nq".into(), json!(model.nq));
     out.insert("nv".into(), json!(model.nv));
     out.insert("total_mass".into(), json!(model.total_mass()));
-    out.insert("joints".into(), joints(&model));
+    out.insert("joints".into(), joints(model));
     out.insert("q".into(), json!(q));
     out.insert("v".into(), json!(v));
-    out.insert("mass_matrix".into(), rows(mb::crba(&model, &mut data, q)));
-    out.insert(
-        "nonlinear_effects".into(),
-        vector(mb::nonlinear_effects(&model, &mut data, q, v)),
-    );
-    out.insert(
-        "gravity_torques".into(),
-        vector(mb::gravity_torques(&model, &mut data, q)),
-    );
-    if let Some(a) = &a {
-        out.insert(
-            "inverse_dynamics".into(),
-            vector(mb::rnea(&model, &mut data, q, v, a.as_slice())),
-        );
+    let m = mb::crba(model, data, q);
+    out.insert("mass_matrix".into(), rows("mass_matrix", m)?);
+    let h = mb::nonlinear_effects(model, data, q, v);
+    out.insert("nonlinear_effects".into(), vector("nonlinear_effects", h)?);
+    let g = mb::gravity_torques(model, data, q);
+    out.insert("gravity_torques".into(), vector("gravity_torques", g)?);
+    if let Some(a) = a {
+        let tau = mb::rnea(model, data, q, v, a.as_slice());
+        out.insert("inverse_dynamics".into(), vector("inverse_dynamics", tau)?);
     }
-    if let Some(tau) = &tau {
-        out.insert(
-            "forward_dynamics".into(),
-            vector(mb::aba(&model, &mut data, q, v, tau.as_slice())),
-        );
+    if let Some(tau) = tau {
+        let a = mb::aba(model, data, q, v, tau.as_slice());
+        out.insert("forward_dynamics".into(), vector("forward_dynamics", a)?);
     }
-    mb::forward_kinematics_bias(&model, &mut data, q, v);
-    out.insert(
-        "kinetic_energy".into(),
-        json!(mb::kinetic_energy(&model, &data)),
-    );
-    out.insert(
-        "com".into(),
-        vector(&mb::center_of_mass(&model, &mut data, q)),
-    );
-    out.insert(
-        "com_jacobian".into(),
-        rows(mb::com_jacobian(&model, &mut data, q)),
-    );
+    mb::forward_kinematics_bias(model, data, q, v);
+    let energy = mb::kinetic_energy(model, data);
+    finite("kinetic_energy", std::iter::once(energy))?;
+    out.insert("kinetic_energy".into(), json!(energy));
+    let com = mb::center_of_mass(model, data, q);
+    out.insert("com".into(), vector("com", &com)?);
+    let jacobian = mb::com_jacobian(model, data, q);
+    out.insert("com_jacobian".into(), rows("com_jacobian", jacobian)?);
+    let bias = mb::com_bias_acceleration(model, data, q, v);
     out.insert(
         "com_bias_acceleration".into(),
-        vector(&mb::com_bias_acceleration(&model, &mut data, q, v)),
+        vector("com_bias_acceleration", &bias)?,
     );
+    let centroidal = mb::centroidal_momentum_matrix(model, data, q);
     out.insert(
         "centroidal_momentum_matrix".into(),
-        rows(mb::centroidal_momentum_matrix(&model, &mut data, q)),
+        rows("centroidal_momentum_matrix", centroidal)?,
     );
-    out.insert("frames".into(), frames(&model, &mut data, q, v));
+    out.insert("frames".into(), frames(model, data, q, v)?);
     serde_json::to_string(&Value::Object(out)).map_err(|e| e.to_string())
 }
 

@@ -15,6 +15,7 @@ mod robustness;
 mod run;
 
 use clap::{Parser, Subcommand};
+use std::io::Write as _;
 use std::process::ExitCode;
 
 #[derive(Parser)]
@@ -95,7 +96,8 @@ fn main() -> ExitCode {
     };
     match result {
         Ok(output) => {
-            println!("{output}");
+            // A reader that stops early (`| head`) is not an error of the command.
+            let _ = writeln!(std::io::stdout(), "{output}");
             ExitCode::SUCCESS
         }
         Err(CliError::Input(message)) => {

@@ -153,9 +153,13 @@ fn plan(args: &RobustnessArgs) -> Result<Plan, String> {
     }
     let mut base = base;
     if let Some(duration) = args.duration {
-        if !duration.is_finite() || duration <= breaks_at + 1.0 || duration > 3600.0 {
+        if !duration.is_finite()
+            || duration <= breaks_at + 1.0
+            || duration > 3600.0
+            || duration / base.dt > saffron_sim::scenario::MAX_STEPS
+        {
             return Err(format!(
-                "--duration {duration}: longer than the break ({breaks_at} s) plus the judged second, at most 3600 s"
+                "--duration {duration}: longer than the break ({breaks_at} s) plus the judged second, at most 3600 s and {:e} steps of dt = {} s", saffron_sim::scenario::MAX_STEPS, base.dt
             ));
         }
         base.duration = duration;

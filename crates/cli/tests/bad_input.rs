@@ -302,3 +302,59 @@ fn bad_state_vectors() {
 fn unknown_flag_is_one_line_and_exit_2() {
     assert_rejected(&["inspect", "--frobnicate"], &["--frobnicate"]);
 }
+
+/// `inspect --json` never prints `null`: a quantity that overflows at the given state is an
+/// error naming it.
+#[test]
+fn non_finite_results_are_named_not_printed_as_null() {
+    let saff = repo("models/saff.urdf");
+    assert_rejected(
+        &[
+            "inspect",
+            &saff,
+            "--root",
+            "revolute:1,0,0",
+            "--json",
+            "--v",
+            "1e200,1e200,1e200",
+        ],
+        &[&saff, "nonlinear_effects", "not finite"],
+    );
+}
+
+/// An axis whose norm overflows is normalized by its direction, not turned into zeros; an axis
+/// below 1e-12 is refused.
+#[test]
+fn root_axes_are_checked_after_normalizing() {
+    let saff = repo("models/saff.urdf");
+    let com_jacobian = |root: &str| {
+        let out = saffron(&["inspect", &saff, "--root", root, "--json"]);
+        assert_eq!(out.status.code(), Some(0), "{root}");
+        let value: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        value["com_jacobian"].clone()
+    };
+    assert_eq!(
+        com_jacobian("prismatic:1e300,1e300,0"),
+        com_jacobian("prismatic:1,1,0")
+    );
+    assert_rejected(
+        &["inspect", &saff, "--root", "prismatic:1e-300,0,0"],
+        &[&saff, "root axis", "non-zero"],
+    );
+}
+
+/// Work is bounded: states, rounds and their product above documented limits are refused
+/// naming the flag, before anything is allocated.
+#[test]
+fn benchmark_sizes_are_bounded() {
+    let saff = repo("models/saff.urdf");
+    assert_rejected(&["bench", &saff, "--states", "100000000"], &["--states"]);
+    assert_rejected(&["bench", &saff, "--rounds", "100000"], &["--rounds"]);
+    assert_rejected(&["bench", &saff, "--rounds", "0"], &["--rounds"]);
+    assert_rejected(
+        &["bench", &saff, "--states", "100000", "--rounds", "10000"],
+        &["--states × --rounds"],
+    );
+    let scenario = repo("scenarios/biped_sine.toml");
+    assert_rejected(&["bench", &scenario, "--rounds", "5000"], &["--rounds"]);
+}

@@ -152,6 +152,11 @@ fn bad_scenarios_are_rejected_with_one_line_and_no_output() {
         &["dt = -0.001"],
     );
     assert_rejected(
+        "too_many_steps",
+        &GOOD.replace("duration = 0.5", "duration = 1.0e6"),
+        &["duration = 1000000", "steps", "1e8"],
+    );
+    assert_rejected(
         "dt_too_long",
         &GOOD.replace("dt = 0.001", "dt = 0.3"),
         &["dt = 0.3", "too long", "unstable"],
@@ -362,7 +367,7 @@ fn bad_whole_body_scenarios_are_rejected_with_one_line_and_no_output() {
 }
 
 #[test]
-fn shipped_whole_body_scenario_writes_the_issue_columns_and_a_plot() {
+fn shipped_whole_body_scenario_writes_the_documented_columns_and_a_plot() {
     let (_, text, svg) = run_shipped("biped_sine", "scenarios/biped_sine.toml");
     let header = text.lines().next().unwrap();
     for column in [

@@ -383,11 +383,22 @@ impl<'a> Builder<'a> {
             path: self.path.clone(),
             axis: axis.into(),
         };
-        if !axis.iter().all(|x| x.is_finite()) {
-            return Err(bad());
-        }
-        Unit::try_new(axis, 1e-12).ok_or_else(bad)
+        unit_axis(axis).ok_or_else(bad)
     }
+}
+
+/// The direction of a joint axis: `None` when an entry is not finite or the axis is shorter
+/// than 1e-12. An axis whose norm overflows (e.g. `(1e300, 1e300, 0)`) is scaled by its
+/// largest entry before it is normalized.
+fn unit_axis(axis: Vector3<f64>) -> Option<Unit<Vector3<f64>>> {
+    if !axis.iter().all(|x| x.is_finite()) {
+        return None;
+    }
+    let norm = axis.norm();
+    if norm.is_finite() {
+        return (norm >= 1e-12).then(|| Unit::new_normalize(axis));
+    }
+    Some(Unit::new_normalize(axis / axis.amax()))
 }
 
 fn pose(p: &urdf_rs::Pose) -> Se3 {
@@ -396,7 +407,7 @@ fn pose(p: &urdf_rs::Pose) -> Se3 {
 
 fn joint_kind(joint: &urdf_rs::Joint) -> Option<JointKind> {
     // Checked non-zero and finite by `check_joint`.
-    let axis = Unit::new_normalize(Vector3::from(joint.axis.xyz.0));
+    let axis = unit_axis(Vector3::from(joint.axis.xyz.0))?;
     match joint.joint_type {
         urdf_rs::JointType::Revolute => Some(JointKind::Revolute { axis }),
         urdf_rs::JointType::Continuous => Some(JointKind::Continuous { axis }),
@@ -586,7 +597,7 @@ fn check_joint(path: &Path, joint: &urdf_rs::Joint) -> Result<(), ModelError> {
                 what: "axis",
             });
         }
-        if Vector3::from(axis).norm() < 1e-12 {
+        if unit_axis(Vector3::from(axis)).is_none() {
             return Err(ModelError::ZeroAxis {
                 path: path.to_path_buf(),
                 joint: joint.name.clone(),

@@ -207,6 +207,23 @@ fn finite(path: &Path, key: &str, value: f64) -> Result<f64, ScenarioError> {
     }
 }
 
+/// Most steps a scenario may take (`duration / dt`): beyond it the rows alone outgrow memory.
+pub const MAX_STEPS: f64 = 1e8;
+
+/// `dt` no longer than `duration`, and at most [`MAX_STEPS`] steps.
+pub(crate) fn check_steps(dt: f64, duration: f64) -> Result<(), String> {
+    if dt > duration {
+        return Err(format!("dt = {dt} is longer than duration = {duration}"));
+    }
+    if duration / dt > MAX_STEPS {
+        return Err(format!(
+            "duration = {duration} over dt = {dt} is {:.3e} steps, more than {MAX_STEPS:e}",
+            duration / dt
+        ));
+    }
+    Ok(())
+}
+
 /// Largest `substeps` a scenario may ask for: beyond it a step costs more than a millisecond of
 /// the biped's dynamics without the contacts getting any stiffer.
 pub const MAX_SUBSTEPS: i64 = 64;
@@ -322,11 +339,7 @@ impl SaffScenario {
         };
         let dt = positive(path, "dt", file.dt)?;
         let duration = positive(path, "duration", file.duration)?;
-        if dt > duration {
-            return Err(err(format!(
-                "dt = {dt} is longer than duration = {duration}"
-            )));
-        }
+        check_steps(dt, duration).map_err(err)?;
         let (ground, friction) = match file.ground {
             Some(g) => {
                 let friction = positive(path, "[ground] friction", g.friction.unwrap_or(0.8))?;

@@ -301,11 +301,7 @@ impl WholeBodyScenario {
         }
         let dt = positive("dt", file.dt)?;
         let duration = positive("duration", file.duration)?;
-        if dt > duration {
-            return Err(err(format!(
-                "dt = {dt} is longer than duration = {duration}"
-            )));
-        }
+        crate::scenario::check_steps(dt, duration).map_err(err)?;
         if file.robot.sole_offset.iter().any(|x| !x.is_finite()) {
             return Err(err("[robot] sole_offset must be finite".into()));
         }

@@ -197,8 +197,21 @@ fn unwritable_output_directories_are_refused_before_simulating() {
     );
 }
 
-/// Waits until `path` has at least `lines` lines (the run streams them), at most a minute.
-fn wait_for_lines(child: &mut Child, path: &Path, lines: usize) {
+/// A spawned `saffron`, killed if the test fails before it is signalled.
+struct Running(Option<Child>);
+
+impl Drop for Running {
+    fn drop(&mut self) {
+        if let Some(child) = self.0.as_mut() {
+            let _ = child.kill();
+            let _ = child.wait();
+        }
+    }
+}
+
+/// Waits until `path` has at least `lines` lines (the run streams them), at most two minutes.
+fn wait_for_lines(running: &mut Running, path: &Path, lines: usize) {
+    let child = running.0.as_mut().expect("running");
     let start = Instant::now();
     loop {
         let n = std::fs::read_to_string(path).map_or(0, |t| t.lines().count());
@@ -219,7 +232,8 @@ fn wait_for_lines(child: &mut Child, path: &Path, lines: usize) {
 }
 
 /// Sends `signal` (e.g. "INT") to the child and returns its exit code and stderr.
-fn signal(child: Child, signal: &str) -> (Option<i32>, String) {
+fn signal(mut running: Running, signal: &str) -> (Option<i32>, String) {
+    let child = running.0.take().expect("running");
     let sent = Command::new("kill")
         .args([&format!("-{signal}"), &child.id().to_string()])
         .status()
@@ -232,13 +246,14 @@ fn signal(child: Child, signal: &str) -> (Option<i32>, String) {
     )
 }
 
-fn spawn(args: &[&str]) -> Child {
-    Command::new(env!("CARGO_BIN_EXE_saffron"))
+fn spawn(args: &[&str]) -> Running {
+    let child = Command::new(env!("CARGO_BIN_EXE_saffron"))
         .args(args)
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
-        .unwrap()
+        .unwrap();
+    Running(Some(child))
 }
 
 /// Every line of `text` has as many fields as its header; returns the number of rows.

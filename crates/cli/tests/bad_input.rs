@@ -141,6 +141,21 @@ fn unphysical_inertias_warn_unless_strict() {
         &["--strict-inertia"],
         &["link 'a'", "triangle inequality"],
     );
+    // Indefinite (a principal moment of -1): loaded as written, as Pinocchio loads it.
+    let indefinite = r#"<inertia ixx="1" ixy="2" ixz="0" iyy="1" iyz="0" izz="1"/>"#;
+    let body = format!(
+        r#"<link name="a"><inertial><mass value="1"/>{indefinite}</inertial></link>
+           <link name="b"><inertial><mass value="1"/>{thin}</inertial></link>{}"#,
+        joint("j", "revolute", "a", "b", r#"<axis xyz="0 0 1"/>"#)
+    );
+    let path = urdf_file("indefinite_link", &robot(&body));
+    let out = saffron(&["inspect", path.to_str().unwrap(), "--json"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{stderr}");
+    assert!(
+        stderr.contains("not positive semidefinite") && stderr.contains("link(s): a"),
+        "{stderr}"
+    );
 }
 
 #[test]
@@ -197,9 +212,10 @@ fn bad_inertials() {
         &["link 'body'", "mass"],
     );
     let not_psd = r#"ixx="1" ixy="2" ixz="0" iyy="1" iyz="0" izz="1""#;
-    assert_urdf_rejected(
+    assert_urdf_rejected_with(
         "not_psd",
         &link_with("1", not_psd, ""),
+        &["--strict-inertia"],
         &["link 'body'", "positive semidefinite"],
     );
     let triangle = r#"ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="1""#;

@@ -103,6 +103,13 @@ pub enum LoadWarning {
         links.join(", ")
     )]
     NegativeMoment { path: PathBuf, links: Vec<String> },
+    #[error(
+        "{path}: inertia is not positive semidefinite beyond rounding (loaded as written, as \
+         Pinocchio does; the mass matrix may not be positive definite) on {} link(s): {}",
+        links.len(),
+        links.join(", ")
+    )]
+    Indefinite { path: PathBuf, links: Vec<String> },
 }
 
 impl LoadWarning {
@@ -110,7 +117,8 @@ impl LoadWarning {
     pub fn links(&self) -> &[String] {
         match self {
             LoadWarning::TriangleInequality { links, .. }
-            | LoadWarning::NegativeMoment { links, .. } => links,
+            | LoadWarning::NegativeMoment { links, .. }
+            | LoadWarning::Indefinite { links, .. } => links,
         }
     }
 }

@@ -62,11 +62,12 @@ pub fn load_urdf(path: impl AsRef<Path>, root: Root) -> Result<Model, ModelError
 ///
 /// Inertias (principal moments `λ₀ ≤ λ₁ ≤ λ₂`) are used as written, as Pinocchio does.
 /// With `τ = 10⁻⁶ · max(λ₂, 1 kg·m²)`:
-/// - `λ₀ < −τ` (not positive semidefinite beyond rounding) is always an error;
+/// - `λ₀ < −τ` (not positive semidefinite beyond rounding) is a [`LoadWarning::Indefinite`]:
+///   loaded as written, as Pinocchio does, so the mass matrix may not be positive definite;
 /// - `−τ ≤ λ₀ < 0` is a [`LoadWarning::NegativeMoment`] (the moment counts as zero);
 /// - `λ₀ + λ₁ < λ₂ − (10⁻⁶ · λ₂ + 10⁻¹²)` is a [`LoadWarning::TriangleInequality`];
 ///
-/// and with [`LoadOptions::strict_inertia`] both warnings are errors naming the first link.
+/// and with [`LoadOptions::strict_inertia`] these warnings are errors naming the first link.
 /// Elements the dynamics does not read (visuals, collisions, materials, `<gazebo>`,
 /// `<transmission>`, namespaced elements) are ignored, as by urdfdom; a document that is not
 /// well formed is an error naming the line.
@@ -475,6 +476,7 @@ fn check_pose(path: &Path, item: String, p: &urdf_rs::Pose) -> Result<(), ModelE
 /// How a link's inertia departs from a physical rigid body's, within what is loaded.
 #[derive(Clone, Copy, PartialEq)]
 enum InertiaIssue {
+    Indefinite,
     NegativeMoment,
     TriangleInequality,
 }
@@ -486,10 +488,12 @@ fn inertia_warnings(
     path: &Path,
     strict: bool,
 ) -> Result<Vec<LoadWarning>, ModelError> {
+    let mut indefinite = Vec::new();
     let mut negative = Vec::new();
     let mut triangle = Vec::new();
     for link in &robot.links {
         match check_inertial(path, link, strict)? {
+            Some(InertiaIssue::Indefinite) => indefinite.push(link.name.clone()),
             Some(InertiaIssue::NegativeMoment) => negative.push(link.name.clone()),
             Some(InertiaIssue::TriangleInequality) => triangle.push(link.name.clone()),
             None => {}
@@ -497,6 +501,12 @@ fn inertia_warnings(
     }
     let path = path.to_path_buf();
     let mut warnings = Vec::new();
+    if !indefinite.is_empty() {
+        warnings.push(LoadWarning::Indefinite {
+            path: path.clone(),
+            links: indefinite,
+        });
+    }
     if !negative.is_empty() {
         warnings.push(LoadWarning::NegativeMoment {
             path: path.clone(),
@@ -545,13 +555,13 @@ fn check_inertial(
     let mut m = SymmetricEigen::new(tensor).eigenvalues;
     m.as_mut_slice().sort_by(f64::total_cmp);
     let rounding = 1e-6 * m[2].max(1.0);
-    if m[0] < -rounding {
-        return Err(bad(format!(
+    let (issue, reason) = if m[0] < -rounding {
+        let reason = format!(
             "is not positive semidefinite (principal moment {:.6e}, tolerance {rounding:.1e})",
             m[0]
-        )));
-    }
-    let (issue, reason) = if m[0] < 0.0 {
+        );
+        (InertiaIssue::Indefinite, reason)
+    } else if m[0] < 0.0 {
         let reason = format!("has a negative principal moment {:.6e}", m[0]);
         (InertiaIssue::NegativeMoment, reason)
     } else if m[0] + m[1] < m[2] - (1e-6 * m[2] + 1e-12) {

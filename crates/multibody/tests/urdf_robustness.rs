@@ -139,12 +139,23 @@ fn rounding_negative_moment_loads_with_a_warning() {
     }
 }
 
+/// Beyond rounding the tensor is indefinite: loaded as written (as Pinocchio loads it) with its
+/// own warning, refused when strict.
 #[test]
-fn negative_moment_beyond_rounding_is_always_an_error() {
+fn negative_moment_beyond_rounding_loads_as_written_unless_strict() {
     let text = std::fs::read_to_string(fixture("negative_moment.urdf"))
         .unwrap()
         .replace("izz=\"-3.5e-8\"", "izz=\"-2e-6\"");
-    let error = load_urdf_str_with(&text, Path::new("antenna.urdf"), &options(false))
+    let (_, warnings) = load_urdf_str_with(&text, Path::new("antenna.urdf"), &options(false))
+        .expect("loads as written");
+    assert_eq!(
+        warnings,
+        vec![LoadWarning::Indefinite {
+            path: "antenna.urdf".into(),
+            links: vec!["antenna_link".into()],
+        }]
+    );
+    let error = load_urdf_str_with(&text, Path::new("antenna.urdf"), &options(true))
         .expect_err("a moment of -2e-6 kg m^2 exceeds the 1e-6 rounding tolerance");
     let message = error.to_string();
     assert!(

@@ -125,7 +125,23 @@ pub fn is_parsing_urdf() -> bool {
 /// The document reduced to what the dynamics reads, then `urdf_rs::read_from_string`, with a
 /// panic inside it turned into a parse error.
 fn read_guarded(text: &str, path: &Path) -> Result<urdf_rs::Robot, ModelError> {
-    let reduced = sanitize::sanitize(text).map_err(|e| sanitize_error(path, e))?;
+    read_reduced(text, path, sanitize::Keep::Dynamics)
+}
+
+/// The URDF `text` (named `path` in errors) as urdf-rs reads it, reduced to its links, joints
+/// and their `<visual>` and `<collision>` geometries: what a simulator or a viewer reads of it.
+/// Elements urdfdom ignores (materials, textures, `<gazebo>`, `<transmission>`, namespaced ones)
+/// never fail it, as with [`load_urdf_with`]; a malformed document is an error naming the line.
+pub fn read_urdf_geometry(text: &str, path: &Path) -> Result<urdf_rs::Robot, ModelError> {
+    read_reduced(text, path, sanitize::Keep::Geometry)
+}
+
+fn read_reduced(
+    text: &str,
+    path: &Path,
+    keep: sanitize::Keep,
+) -> Result<urdf_rs::Robot, ModelError> {
+    let reduced = sanitize::sanitize(text, keep).map_err(|e| sanitize_error(path, e))?;
     PARSING.with(|p| p.set(true));
     let result = std::panic::catch_unwind(|| urdf_rs::read_from_string(&reduced));
     PARSING.with(|p| p.set(false));

@@ -5,7 +5,7 @@ use nalgebra::Vector3;
 use saffron_multibody::{load_urdf, Root};
 use saffron_sim::rapier::{
     link_shapes_from_urdf, parse_dae, parse_stl, read_mesh_vertices, resolve_mesh_path,
-    LinkShapeOptions, MeshError, RapierOptions, RapierSim, Shape,
+    visual_shapes_from_urdf, LinkShapeOptions, MeshError, RapierOptions, RapierSim, Shape,
 };
 use std::path::{Path, PathBuf};
 
@@ -84,16 +84,64 @@ fn stl_edge_cases_are_handled() {
     ));
 }
 
-/// COLLADA, crudely: the positions array scaled by `<unit meter>`, other arrays ignored.
+/// A COLLADA document: one geometry's positions array (other arrays ignored), placed by the
+/// nodes instantiating it.
+fn collada(unit: f64, nodes: &str) -> String {
+    format!(
+        r#"<?xml version="1.0"?><COLLADA><asset><unit name="u" meter="{unit}"/></asset>
+      <library_geometries><geometry id="Cube-mesh"><mesh>
+        <source id="Cube-mesh-positions"><float_array id="Cube-mesh-positions-array" count="12">0 0 0 100 0 0 0 100 0 0 0 100</float_array></source>
+        <source id="Cube-mesh-normals"><float_array id="Cube-mesh-normals-array" count="3">0 0 1</float_array></source>
+      </mesh></geometry></library_geometries>
+      <library_visual_scenes><visual_scene id="Scene">{nodes}</visual_scene></library_visual_scenes></COLLADA>"#
+    )
+}
+
+/// The positions array scaled by `<unit meter>`, as written when no node instantiates it.
 #[test]
 fn dae_positions_are_read() {
-    let text = r#"<COLLADA><asset><unit name="centimeter" meter="0.01"/></asset>
-      <float_array id="Cube-mesh-positions-array" count="12">0 0 0 100 0 0 0 100 0 0 0 100</float_array>
-      <float_array id="Cube-mesh-normals-array" count="3">0 0 1</float_array></COLLADA>"#;
-    let vertices = parse_dae(text).unwrap();
+    let vertices = parse_dae(&collada(0.01, "")).unwrap();
     assert_eq!(vertices.len(), 4);
     assert!((vertices[1] - Vector3::new(1.0, 0.0, 0.0)).norm() < 1e-12);
     assert!(parse_dae("<COLLADA/>").is_err());
+    assert!(parse_dae("<COLLADA><unclosed></COLLADA>").is_err());
+}
+
+/// Node transforms (nested, composed from the root down: translate, rotate in degrees, scale,
+/// matrix) place the instantiated geometry, as exporters write meshes in centimetres with a
+/// `<scale>0.01 …</scale>` node.
+#[test]
+fn dae_node_transforms_place_the_vertices() {
+    let scaled = collada(
+        1.0,
+        r##"<node id="n"><translate>0 0 1</translate><rotate>0 0 1 90</rotate><scale>0.01 0.01 0.01</scale>
+             <instance_geometry url="#Cube-mesh"/></node>"##,
+    );
+    let vertices = parse_dae(&scaled).unwrap();
+    assert_eq!(vertices.len(), 4);
+    // (100, 0, 0) scaled to (1, 0, 0), turned 90° about z to (0, 1, 0), lifted by 1.
+    for (got, expected) in vertices.iter().zip([
+        Vector3::new(0.0, 0.0, 1.0),
+        Vector3::new(0.0, 1.0, 1.0),
+        Vector3::new(-1.0, 0.0, 1.0),
+        Vector3::new(0.0, 0.0, 2.0),
+    ]) {
+        assert!((got - expected).norm() < 1e-12, "{got} vs {expected}");
+    }
+    let nested = collada(
+        0.5,
+        r##"<node id="outer"><matrix>1 0 0 2  0 1 0 0  0 0 1 0  0 0 0 1</matrix>
+             <node id="inner"><scale>0.01 0.01 0.01</scale><instance_geometry url="#Cube-mesh"/></node>
+           </node>"##,
+    );
+    let vertices = parse_dae(&nested).unwrap();
+    // (100, 0, 0) → (1, 0, 0) → (3, 0, 0), then half a metre per unit.
+    assert!((vertices[1] - Vector3::new(1.5, 0.0, 0.0)).norm() < 1e-12);
+    let bad = collada(
+        1.0,
+        r##"<node><rotate>0 0 1</rotate><instance_geometry url="#Cube-mesh"/></node>"##,
+    );
+    assert!(parse_dae(&bad).unwrap_err().contains("rotate"));
 }
 
 /// `package://pkg/rest` resolves against a package directory list (a root holding `pkg`, or
@@ -285,4 +333,21 @@ fn scratch_dir(name: &str) -> PathBuf {
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     dir
+}
+
+/// What urdfdom ignores never fails the shapes either: a `<texture/>` without a filename in the
+/// visuals' materials loads, and its boxes and cylinders are drawn and collide.
+#[test]
+fn shapes_read_urdfs_with_textures_without_filenames() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../multibody/tests/fixtures/texture_without_filename.urdf");
+    let model = load_urdf(&path, Root::Fixed).unwrap();
+    let options = LinkShapeOptions::default();
+    let visuals = visual_shapes_from_urdf(&path, &model, &options).expect("visuals load");
+    assert!(
+        visuals.shapes.len() >= 2,
+        "{} visual shapes",
+        visuals.shapes.len()
+    );
+    link_shapes_from_urdf(&path, &model, &options).expect("collision shapes load");
 }

@@ -69,14 +69,24 @@ struct Open<'a> {
     children: Vec<&'a str>,
 }
 
+/// What a reduced document keeps besides the dynamics.
+#[derive(Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Keep {
+    /// Links' inertials and joints only.
+    Dynamics,
+    /// Also links' `<visual>` and `<collision>` origins and geometries (materials dropped).
+    Geometry,
+}
+
 /// The reduced document, or the first reason the document is not a URDF.
-pub(crate) fn sanitize(text: &str) -> Result<String, SanitizeError> {
+pub(crate) fn sanitize(text: &str, keep: Keep) -> Result<String, SanitizeError> {
     Scanner {
         text,
         pos: 0,
         out: String::with_capacity(text.len()),
         stack: Vec::new(),
         seen_root: false,
+        keep,
     }
     .run()
 }
@@ -87,6 +97,7 @@ struct Scanner<'a> {
     out: String,
     stack: Vec<Open<'a>>,
     seen_root: bool,
+    keep: Keep,
 }
 
 impl<'a> Scanner<'a> {
@@ -226,7 +237,7 @@ impl<'a> Scanner<'a> {
         let parent = self.stack.last();
         let kept = match parent {
             None => true,
-            Some(parent) => parent.kept && is_kept(parent.name, tag.name),
+            Some(parent) => parent.kept && is_kept(parent.name, tag.name, self.keep),
         };
         if kept {
             let parent_name = parent.map_or("", |p| p.name);
@@ -287,13 +298,17 @@ fn is_namespaced(name: &str) -> bool {
     name.contains(':') || name == "xmlns"
 }
 
-/// Whether element `child` of a kept element `parent` is read by the loader.
-fn is_kept(parent: &str, child: &str) -> bool {
+/// Whether element `child` of a kept element `parent` is read by the loader (with `keep`).
+fn is_kept(parent: &str, child: &str, keep: Keep) -> bool {
+    let geometry = keep == Keep::Geometry;
     let kept: &[&str] = match parent {
         "robot" => &["link", "joint"],
+        "link" if geometry => &["inertial", "visual", "collision"],
         "link" => &["inertial"],
         "inertial" => &["origin", "mass", "inertia"],
         "joint" => &["origin", "parent", "child", "axis", "limit", "mimic"],
+        "visual" | "collision" if geometry => &["origin", "geometry"],
+        "geometry" if geometry => &["box", "cylinder", "sphere", "capsule", "mesh"],
         _ => &[],
     };
     kept.contains(&child)
@@ -387,6 +402,8 @@ fn check_tag(tag: &Tag, parent: &str) -> Result<(), String> {
         ("joint", "axis") => (&["xyz"], &[], &["xyz"]),
         ("joint", "limit") => (&["velocity"], &LIMIT_KEYS, &[]),
         ("joint", "mimic") => (&["joint"], &["multiplier", "offset"], &[]),
+        ("geometry", "mesh") => (&["filename"], &[], &[]),
+        ("geometry", "box") => (&["size"], &[], &["size"]),
         _ => (&[], &[], &[]),
     };
     if let Some(key) = required.iter().find(|k| tag.get(k).is_none()) {

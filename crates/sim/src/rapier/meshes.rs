@@ -1,8 +1,8 @@
 //! Mesh files of URDF `<collision>` elements: where they are and what their vertices are.
 //!
 //! Only vertices are read (the simulator takes the convex hull of each mesh): STL (binary and
-//! ASCII), Wavefront OBJ (`v` lines), and COLLADA crudely (the `<float_array>` whose id names
-//! positions, scaled by `<unit meter>`; node transforms are not applied).
+//! ASCII), Wavefront OBJ (`v` lines), and COLLADA (the `<float_array>` whose id names
+//! positions, placed by the scene's node transforms and scaled by `<unit meter>`).
 
 use nalgebra::Vector3;
 use std::path::{Path, PathBuf};
@@ -197,56 +197,180 @@ pub fn parse_obj(text: &str) -> Result<Vec<Vector3<f64>>, String> {
     Ok(vertices)
 }
 
-/// Vertices of a COLLADA text, crudely: every `<float_array>` whose id contains "position"
-/// (case-insensitive), read as x y z triples and scaled by the `<unit meter="…">` of the file.
-/// Node transforms are ignored.
+/// Vertices of a COLLADA text: the `<float_array>` of positions of every geometry (ids
+/// containing "position", case-insensitive), placed by the visual scene's nodes that
+/// instantiate it (`<translate>`, `<rotate>`, `<scale>`, `<matrix>`, composed from the root
+/// node down) and scaled by the file's `<unit meter="…">`. A file whose scene instantiates no
+/// geometry gives its positions as written.
 pub fn parse_dae(text: &str) -> Result<Vec<Vector3<f64>>, String> {
-    let scale = attribute(text, "<unit", "meter")
-        .map(|m| {
-            m.parse::<f64>()
-                .map_err(|_| format!("<unit meter=\"{m}\">"))
+    let document = collada::read(text)?;
+    let scale = document.unit;
+    let placed: Vec<Vector3<f64>> = document
+        .instances
+        .iter()
+        .filter_map(|(id, transform)| Some((document.positions.get(id)?, transform)))
+        .flat_map(|(points, transform)| {
+            points
+                .iter()
+                .map(move |p| transform.transform_point(&(*p).into()).coords * scale)
         })
-        .transpose()?
-        .unwrap_or(1.0);
-    let mut vertices = Vec::new();
-    let mut rest = text;
-    while let Some(start) = rest.find("<float_array") {
-        let element = &rest[start..];
-        let open_end = element.find('>').ok_or("unterminated <float_array>")?;
-        let close = element
-            .find("</float_array>")
-            .ok_or("<float_array> not closed")?;
-        let tag = &element[..=open_end];
-        let id = attribute(tag, "<float_array", "id").unwrap_or_default();
-        if id.to_ascii_lowercase().contains("position") {
-            let numbers: Vec<f64> = element[open_end + 1..close]
-                .split_whitespace()
-                .map(|w| {
-                    w.parse::<f64>()
-                        .map_err(|_| format!("'{w}' in <float_array id=\"{id}\">"))
-                })
-                .collect::<Result<_, _>>()?;
-            vertices.extend(
-                numbers
-                    .chunks_exact(3)
-                    .map(|c| Vector3::new(c[0], c[1], c[2]) * scale),
-            );
-        }
-        rest = &element[close..];
-    }
+        .collect();
+    let vertices = if placed.is_empty() {
+        document
+            .positions
+            .values()
+            .flatten()
+            .map(|p| p * scale)
+            .collect()
+    } else {
+        placed
+    };
     if vertices.is_empty() {
         return Err("no <float_array> of positions".into());
     }
     Ok(vertices)
 }
 
-/// The value of attribute `name` in the first element starting with `open` (e.g. `<unit`).
-fn attribute<'a>(text: &'a str, open: &str, name: &str) -> Option<&'a str> {
-    let start = text.find(open)?;
-    let tag = &text[start..start + text[start..].find('>')?];
-    let key = format!("{name}=\"");
-    let value = &tag[tag.find(&key)? + key.len()..];
-    Some(&value[..value.find('"')?])
+/// The parts of a COLLADA document that place its vertices.
+mod collada {
+    use nalgebra::{Matrix4, Rotation3, Unit, Vector3};
+    use std::collections::BTreeMap;
+    use xml::reader::{EventReader, XmlEvent};
+
+    pub struct Document {
+        /// `<unit meter="…">` (1 when absent).
+        pub unit: f64,
+        /// The position arrays of each `<geometry id>`.
+        pub positions: BTreeMap<String, Vec<Vector3<f64>>>,
+        /// Each `<instance_geometry url="#id">` of the scene and its nodes' composed transform.
+        pub instances: Vec<(String, Matrix4<f64>)>,
+    }
+
+    pub fn read(text: &str) -> Result<Document, String> {
+        let mut document = Document {
+            unit: 1.0,
+            positions: BTreeMap::new(),
+            instances: Vec::new(),
+        };
+        let mut geometry: Option<String> = None;
+        // The transform of each open node, and whether each open element is a node.
+        let mut nodes: Vec<Matrix4<f64>> = Vec::new();
+        let mut open: Vec<String> = Vec::new();
+        let mut collecting: Option<String> = None;
+        let mut content = String::new();
+        for event in EventReader::from_str(text) {
+            match event.map_err(|e| e.to_string())? {
+                XmlEvent::StartElement {
+                    name, attributes, ..
+                } => {
+                    let attr = |key: &str| {
+                        attributes
+                            .iter()
+                            .find(|a| a.name.local_name == key)
+                            .map(|a| a.value.clone())
+                    };
+                    let tag = name.local_name;
+                    match tag.as_str() {
+                        "unit" => {
+                            if let Some(m) = attr("meter") {
+                                document.unit = m
+                                    .trim()
+                                    .parse()
+                                    .map_err(|_| format!("<unit meter=\"{m}\">"))?;
+                            }
+                        }
+                        "geometry" => geometry = attr("id"),
+                        "float_array" => {
+                            let id = attr("id").unwrap_or_default();
+                            if geometry.is_some() && id.to_ascii_lowercase().contains("position") {
+                                collecting = Some(id);
+                                content.clear();
+                            }
+                        }
+                        "node" => {
+                            let parent = nodes.last().copied().unwrap_or_else(Matrix4::identity);
+                            nodes.push(parent);
+                        }
+                        "translate" | "rotate" | "scale" | "matrix" if !nodes.is_empty() => {
+                            collecting = Some(tag.clone());
+                            content.clear();
+                        }
+                        "instance_geometry" if !nodes.is_empty() => {
+                            if let Some(url) = attr("url") {
+                                let transform = *nodes.last().expect("inside a node");
+                                let id = url.trim_start_matches('#').to_string();
+                                document.instances.push((id, transform));
+                            }
+                        }
+                        _ => {}
+                    }
+                    open.push(tag);
+                }
+                XmlEvent::Characters(text) if collecting.is_some() => content.push_str(&text),
+                XmlEvent::EndElement { .. } => {
+                    let tag = open.pop().unwrap_or_default();
+                    match tag.as_str() {
+                        "geometry" => geometry = None,
+                        "node" => {
+                            nodes.pop();
+                        }
+                        "float_array" => {
+                            if let (Some(id), Some(geometry)) = (collecting.take(), &geometry) {
+                                let numbers = numbers(&content, &id)?;
+                                let points = numbers
+                                    .chunks_exact(3)
+                                    .map(|c| Vector3::new(c[0], c[1], c[2]));
+                                document
+                                    .positions
+                                    .entry(geometry.clone())
+                                    .or_default()
+                                    .extend(points);
+                            }
+                        }
+                        "translate" | "rotate" | "scale" | "matrix" => {
+                            if collecting.take().is_some() {
+                                let step = transform(&tag, &numbers(&content, &tag)?)?;
+                                if let Some(node) = nodes.last_mut() {
+                                    *node *= step;
+                                }
+                            }
+                        }
+                        _ => {}
+                    }
+                }
+                _ => {}
+            }
+        }
+        Ok(document)
+    }
+
+    fn numbers(text: &str, what: &str) -> Result<Vec<f64>, String> {
+        text.split_whitespace()
+            .map(|w| w.parse::<f64>().map_err(|_| format!("'{w}' in <{what}>")))
+            .collect()
+    }
+
+    /// The homogeneous transform of one COLLADA transform element.
+    fn transform(tag: &str, n: &[f64]) -> Result<Matrix4<f64>, String> {
+        let bad = || format!("<{tag}> with {} numbers", n.len());
+        match (tag, n) {
+            ("translate", [x, y, z]) => Ok(Matrix4::new_translation(&Vector3::new(*x, *y, *z))),
+            ("scale", [x, y, z]) => Ok(Matrix4::new_nonuniform_scaling(&Vector3::new(*x, *y, *z))),
+            ("rotate", [x, y, z, degrees]) => {
+                let axis = Vector3::new(*x, *y, *z);
+                match Unit::try_new(axis, 1e-12) {
+                    Some(axis) => Ok(
+                        Rotation3::from_axis_angle(&axis, degrees.to_radians()).to_homogeneous()
+                    ),
+                    None if *degrees == 0.0 => Ok(Matrix4::identity()),
+                    None => Err(bad()),
+                }
+            }
+            // Row-major, as COLLADA writes it.
+            ("matrix", m) if m.len() == 16 => Ok(Matrix4::from_row_slice(m)),
+            _ => Err(bad()),
+        }
+    }
 }
 
 fn three_numbers<'a>(mut words: impl Iterator<Item = &'a str>) -> Option<Vector3<f64>> {

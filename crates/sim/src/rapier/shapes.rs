@@ -153,9 +153,11 @@ pub fn collision_shapes_from_urdf_str(
     }))
 }
 
-/// urdf-rs's parse, its error cut to its first line.
+/// The URDF's links, joints and geometries as the loader reads them
+/// ([`saffron_multibody::urdf::read_urdf_geometry`]: what urdfdom ignores never fails it); the
+/// error is one line.
 pub(crate) fn parse_urdf(text: &str) -> Result<urdf_rs::Robot, String> {
-    urdf_rs::read_from_string(text)
+    saffron_multibody::urdf::read_urdf_geometry(text, Path::new("URDF"))
         .map_err(|e| e.to_string().lines().next().unwrap_or("").to_string())
 }
 

@@ -327,12 +327,11 @@ mod collada {
                                     .extend(points);
                             }
                         }
-                        "translate" | "rotate" | "scale" | "matrix" => {
-                            if collecting.take().is_some() {
-                                let step = transform(&tag, &numbers(&content, &tag)?)?;
-                                if let Some(node) = nodes.last_mut() {
-                                    *node *= step;
-                                }
+                        "translate" | "rotate" | "scale" | "matrix" if collecting.is_some() => {
+                            collecting = None;
+                            let step = transform(&tag, &numbers(&content, &tag)?)?;
+                            if let Some(node) = nodes.last_mut() {
+                                *node *= step;
                             }
                         }
                         _ => {}

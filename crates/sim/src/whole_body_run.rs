@@ -622,7 +622,7 @@ pub fn run_whole_body_observed(
         match result {
             Ok(tau) => torques.copy_from(tau),
             Err(e) => {
-                run.error = Some(format!("controller at t = {t} s: {e}"));
+                run.error = Some(format!("controller at t = {t:.3} s: {e}"));
                 break;
             }
         }

@@ -43,6 +43,22 @@ kind = "rcf"
     (scenario, model)
 }
 
+/// `saffron robustness SCENARIO` for one RCF trial without a drop, then `extra`.
+fn one_trial<'a>(scenario: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
+    let mut args = vec![
+        "robustness",
+        scenario,
+        "--trials",
+        "1",
+        "--drops",
+        "0",
+        "--controllers",
+        "rcf",
+    ];
+    args.extend(extra);
+    args
+}
+
 /// Asserts exit code 2, one line naming every piece, nothing on stdout, and `untouched` files
 /// as they were.
 fn assert_refused(args: &[&str], expected: &[&str], untouched: &[&Path]) {
@@ -102,37 +118,13 @@ fn outputs_naming_an_input_or_each_other_are_refused_before_running() {
     let fall_model = fall.with_file_name("biped.urdf");
     for (flag, path) in [("--csv", f), ("--plot", fall_model.to_str().unwrap())] {
         assert_refused(
-            &[
-                "robustness",
-                f,
-                "--trials",
-                "1",
-                "--drops",
-                "0",
-                "--controllers",
-                "rcf",
-                flag,
-                path,
-            ],
+            &one_trial(f, &[flag, path]),
             &[flag, "is an input"],
             &[&fall, &fall_model],
         );
     }
     assert_refused(
-        &[
-            "robustness",
-            f,
-            "--trials",
-            "1",
-            "--drops",
-            "0",
-            "--controllers",
-            "rcf",
-            "--csv",
-            c,
-            "--plot",
-            c,
-        ],
+        &one_trial(f, &["--csv", c, "--plot", c]),
         &["--plot", "same file"],
         &[&fall],
     );
@@ -163,35 +155,13 @@ fn unwritable_output_directories_are_refused_before_simulating() {
     let f = fall.to_str().unwrap();
     let replays = format!("{}/replays", fall_model.display());
     assert_refused(
-        &[
-            "robustness",
-            f,
-            "--trials",
-            "1",
-            "--drops",
-            "0",
-            "--controllers",
-            "rcf",
-            "--replay-dir",
-            &replays,
-        ],
+        &one_trial(f, &["--replay-dir", &replays]),
         &["--replay-dir", "cannot create"],
         &[&fall_model],
     );
     let blocked = format!("{}/trials.csv", fall_model.display());
     assert_refused(
-        &[
-            "robustness",
-            f,
-            "--trials",
-            "1",
-            "--drops",
-            "0",
-            "--controllers",
-            "rcf",
-            "--csv",
-            &blocked,
-        ],
+        &one_trial(f, &["--csv", &blocked]),
         &["--csv", "cannot create"],
         &[&fall_model],
     );

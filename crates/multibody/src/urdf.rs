@@ -128,10 +128,11 @@ fn read_guarded(text: &str, path: &Path) -> Result<urdf_rs::Robot, ModelError> {
     read_reduced(text, path, sanitize::Keep::Dynamics)
 }
 
-/// The URDF `text` (named `path` in errors) as urdf-rs reads it, reduced to its links, joints
-/// and their `<visual>` and `<collision>` geometries: what a simulator or a viewer reads of it.
-/// Elements urdfdom ignores (materials, textures, `<gazebo>`, `<transmission>`, namespaced ones)
-/// never fail it, as with [`load_urdf_with`]; a malformed document is an error naming the line.
+/// The URDF `text` (named `path` in errors) as urdf-rs reads it, reduced to its links, joints,
+/// their `<visual>` and `<collision>` geometries and the materials' colours: what a simulator
+/// or a viewer reads of it. Elements urdfdom ignores (textures without a filename, `<gazebo>`,
+/// `<transmission>`, namespaced ones) never fail it, as with [`load_urdf_with`]; a malformed
+/// document is an error naming the line.
 pub fn read_urdf_geometry(text: &str, path: &Path) -> Result<urdf_rs::Robot, ModelError> {
     read_reduced(text, path, sanitize::Keep::Geometry)
 }

@@ -74,7 +74,8 @@ struct Open<'a> {
 pub(crate) enum Keep {
     /// Links' inertials and joints only.
     Dynamics,
-    /// Also links' `<visual>` and `<collision>` origins and geometries (materials dropped).
+    /// Also links' `<visual>` and `<collision>` origins and geometries, and the materials'
+    /// colours (not their textures).
     Geometry,
 }
 
@@ -302,13 +303,17 @@ fn is_namespaced(name: &str) -> bool {
 fn is_kept(parent: &str, child: &str, keep: Keep) -> bool {
     let geometry = keep == Keep::Geometry;
     let kept: &[&str] = match parent {
+        "robot" if geometry => &["link", "joint", "material"],
         "robot" => &["link", "joint"],
         "link" if geometry => &["inertial", "visual", "collision"],
         "link" => &["inertial"],
         "inertial" => &["origin", "mass", "inertia"],
         "joint" => &["origin", "parent", "child", "axis", "limit", "mimic"],
-        "visual" | "collision" if geometry => &["origin", "geometry"],
+        "visual" if geometry => &["origin", "geometry", "material"],
+        "collision" if geometry => &["origin", "geometry"],
         "geometry" if geometry => &["box", "cylinder", "sphere", "capsule", "mesh"],
+        // Colours, not textures (urdf-rs needs a texture's filename; urdfdom does not).
+        "material" if geometry => &["color"],
         _ => &[],
     };
     kept.contains(&child)

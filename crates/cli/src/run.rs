@@ -1,8 +1,8 @@
 //! `saffron run`: a scenario file through its simulator, to CSV and an SVG plot.
 //!
 //! Outputs are checked before the run starts ([`check_outputs`]) and written next to their
-//! target, then renamed into place, so a failed run never leaves a half-written file. A
-//! whole-body run streams its CSV rows as it computes them. A simulation that stops early — a
+//! target, then renamed into place, so a failed run never leaves a half-written file. A run
+//! streams its CSV rows as it computes them. A simulation that stops early — a
 //! failure, or SIGINT/SIGTERM ([`Interrupt`]) — keeps what it computed up to then.
 
 use crate::interrupt::Interrupt;
@@ -11,7 +11,7 @@ use crate::plot::{plot_saff, plot_whole_body};
 use crate::CliError;
 use clap::Args;
 use saffron_replay::{record_saff, record_whole_body_observed, Recording, DEFAULT_FPS};
-use saffron_sim::saff_run::{run_saff_until, SaffRun};
+use saffron_sim::saff_run::{run_saff_observed, SaffRow, SaffRun, CSV_HEADER as SAFF_CSV_HEADER};
 use saffron_sim::scenario::{ModelSource, SaffScenario};
 use saffron_sim::whole_body_run::{
     run_whole_body_observed, setup, RunObserver, WholeBodyRow, WholeBodyRun, CSV_HEADER,
@@ -66,15 +66,6 @@ impl RunArgs {
     }
 }
 
-fn write_csv(
-    path: &Path,
-    write: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> std::io::Result<()>,
-) -> Result<(), String> {
-    let mut file = StreamedFile::create(path)?;
-    file.write(write)?;
-    file.finish()
-}
-
 /// A few lines a person reads first: the tracking error at the end, the events, the extremes.
 fn summary(scenario: &SaffScenario, run: &SaffRun) -> String {
     let mut text = String::new();
@@ -123,11 +114,11 @@ pub fn run(args: &RunArgs, interrupt: &Interrupt) -> Result<String, CliError> {
     args.check_outputs(model)?;
     let name = args.scenario.display().to_string();
     let stop = || interrupt.raised();
-    let run =
-        run_saff_until(&scenario, &stop).map_err(|e| CliError::Input(format!("{name}: {e}")))?;
-    if let Some(path) = &args.csv {
-        write_csv(path, |out| run.write_csv(out)).map_err(CliError::Failed)?;
-    }
+    let mut csv = CsvStream::new(args.csv.as_deref(), SAFF_CSV_HEADER).map_err(CliError::Failed)?;
+    let mut on_row = |row: &SaffRow| csv.row(|out| row.write_csv(out));
+    let run = run_saff_observed(&scenario, &stop, &mut on_row)
+        .map_err(|e| CliError::Input(format!("{name}: {e}")))?;
+    csv.finish().map_err(CliError::Failed)?;
     let last_t = run.rows.last().map_or(0.0, |r| r.t);
     let ended = Ended::of(&run.error, run.interrupted, last_t);
     let mut outputs = Outputs::new(args, &name, scenario.controller.name(), ended);
@@ -237,7 +228,10 @@ fn run_whole_body_scenario(args: &RunArgs, interrupt: &Interrupt) -> Result<Stri
     let name = args.scenario.display().to_string();
     let input = |e: saffron_sim::saff_run::RunError| CliError::Input(format!("{name}: {e}"));
     let title = format!("{name} — {}", scenario.controller.name());
-    let mut stream = RowStream::new(args.csv.as_deref(), interrupt).map_err(CliError::Failed)?;
+    let mut stream = RowStream {
+        csv: CsvStream::new(args.csv.as_deref(), CSV_HEADER).map_err(CliError::Failed)?,
+        interrupt,
+    };
     let (run, recording) = if args.records() {
         let (run, recording) =
             record_whole_body_observed(&scenario, &title, DEFAULT_FPS, &mut stream)
@@ -250,7 +244,7 @@ fn run_whole_body_scenario(args: &RunArgs, interrupt: &Interrupt) -> Result<Stri
             None,
         )
     };
-    stream.finish().map_err(CliError::Failed)?;
+    stream.csv.finish().map_err(CliError::Failed)?;
     let last_t = run.rows.last().map_or(0.0, |r| r.t);
     let ended = Ended::of(&run.error, run.interrupted, last_t);
     let mut outputs = Outputs::new(args, &name, scenario.controller.name(), ended);
@@ -261,35 +255,43 @@ fn run_whole_body_scenario(args: &RunArgs, interrupt: &Interrupt) -> Result<Stri
     )
 }
 
-/// The whole-body run's observer: each row to the CSV as it is computed, and a stop when a
-/// signal arrives.
-struct RowStream<'a> {
-    csv: Option<StreamedFile>,
-    interrupt: &'a Interrupt,
-}
+/// A CSV written row by row as a run computes them (its header first), renamed into place
+/// when the run ends.
+struct CsvStream(Option<StreamedFile>);
 
-impl<'a> RowStream<'a> {
-    /// Opens the CSV (if any) and writes its header.
-    fn new(csv: Option<&Path>, interrupt: &'a Interrupt) -> Result<Self, String> {
-        let mut csv = csv.map(StreamedFile::create).transpose()?;
-        if let Some(file) = csv.as_mut() {
-            file.write(|out| writeln!(out, "{CSV_HEADER}"))?;
+impl CsvStream {
+    /// Opens the CSV at `path` (if any) and writes its header.
+    fn new(path: Option<&Path>, header: &str) -> Result<Self, String> {
+        let mut file = path.map(StreamedFile::create).transpose()?;
+        if let Some(file) = file.as_mut() {
+            file.write(|out| writeln!(out, "{header}"))?;
         }
-        Ok(RowStream { csv, interrupt })
+        Ok(CsvStream(file))
+    }
+
+    fn row(
+        &mut self,
+        write: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> std::io::Result<()>,
+    ) -> Result<(), String> {
+        self.0.as_mut().map_or(Ok(()), |file| file.write(write))
     }
 
     /// Completes the CSV: every row written is whole, and the file is renamed into place.
     fn finish(self) -> Result<(), String> {
-        self.csv.map_or(Ok(()), StreamedFile::finish)
+        self.0.map_or(Ok(()), StreamedFile::finish)
     }
+}
+
+/// The whole-body run's observer: each row to the CSV as it is computed, and a stop when a
+/// signal arrives.
+struct RowStream<'a> {
+    csv: CsvStream,
+    interrupt: &'a Interrupt,
 }
 
 impl RunObserver for RowStream<'_> {
     fn row(&mut self, row: &WholeBodyRow) -> Result<(), String> {
-        match self.csv.as_mut() {
-            Some(file) => file.write(|out| row.write_csv(out)),
-            None => Ok(()),
-        }
+        self.csv.row(|out| row.write_csv(out))
     }
 
     fn stop(&self) -> bool {

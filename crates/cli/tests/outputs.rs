@@ -266,6 +266,29 @@ fn a_signal_stops_a_run_at_its_step_and_keeps_every_row_streamed() {
 }
 
 #[test]
+fn a_signal_stops_a_saff_run_too() {
+    let dir = out_dir("signal_saff");
+    let scenario = dir.join("saff.toml");
+    let text = std::fs::read_to_string(repo("scenarios/saff_fall.toml"))
+        .unwrap()
+        .replace("duration = 3.0", "duration = 50000.0");
+    std::fs::write(&scenario, text).unwrap();
+    let csv = dir.join("out.csv");
+    let mut child = spawn(&[
+        "run",
+        scenario.to_str().unwrap(),
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
+    wait_for_lines(&mut child, &dir.join(".out.csv.tmp"), 200);
+    let (code, stderr) = signal(child, "INT");
+    assert_eq!(code, Some(130), "{stderr}");
+    assert!(stderr.contains("interrupted at t = "), "{stderr}");
+    let rows = whole_rows(&std::fs::read_to_string(&csv).unwrap());
+    assert!((200..50_000_000).contains(&rows), "{rows} rows");
+}
+
+#[test]
 fn a_signal_stops_the_robustness_benchmark_and_keeps_the_finished_trials() {
     let dir = out_dir("signal_robustness");
     let (fall, _) = biped_scenario(&dir, 2.5, "[ground]\nbreaks_at = 1.0\ndrop = 0.1");

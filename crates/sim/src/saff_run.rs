@@ -2,7 +2,7 @@
 //! simulator, one row per step from t = 0.
 
 use crate::rapier::{ContactShape, GroundSpec, RapierError, RapierOptions, RapierSim};
-use crate::saff::{ExactSaffSim, Ground, SaffParams, SaffState, SimError};
+use crate::saff::{ExactSaffSim, Ground, SaffParams, SaffState, SimError, StepRecord};
 use crate::scenario::{ModelSource, Reference, SaffScenario, Simulator};
 use nalgebra::Vector3;
 use saffron_control::saff::{SaffController, SaffControllerKind, SaffGains};
@@ -63,33 +63,38 @@ pub struct SaffRun {
     pub lift_offs: Vec<f64>,
     /// Set when the simulation stopped early; `rows` hold everything up to then.
     pub error: Option<String>,
-    /// The caller's `stop` ended the run ([`run_saff_until`]); `rows` hold everything up to
-    /// then.
+    /// The caller's `stop` ended the run ([`run_saff_observed`]); `rows` hold everything up
+    /// to then.
     pub interrupted: bool,
 }
 
 impl SaffRun {
     pub fn write_csv(&self, out: &mut impl Write) -> std::io::Result<()> {
         writeln!(out, "{CSV_HEADER}")?;
-        for r in &self.rows {
-            writeln!(
-                out,
-                "{},{},{},{},{},{},{},{},{},{},{},{}",
-                r.t,
-                r.z_trunk,
-                r.z_foot,
-                r.z_com,
-                r.z_r,
-                r.z_r_ref,
-                r.vz_trunk,
-                r.vz_foot,
-                r.tau,
-                r.w_foot,
-                u8::from(r.contact),
-                r.lyapunov
-            )?;
-        }
-        Ok(())
+        self.rows.iter().try_for_each(|r| r.write_csv(out))
+    }
+}
+
+impl SaffRow {
+    /// The row as one CSV line under [`CSV_HEADER`].
+    pub fn write_csv(&self, out: &mut impl Write) -> std::io::Result<()> {
+        let r = self;
+        writeln!(
+            out,
+            "{},{},{},{},{},{},{},{},{},{},{},{}",
+            r.t,
+            r.z_trunk,
+            r.z_foot,
+            r.z_com,
+            r.z_r,
+            r.z_r_ref,
+            r.vz_trunk,
+            r.vz_foot,
+            r.tau,
+            r.w_foot,
+            u8::from(r.contact),
+            r.lyapunov
+        )
     }
 }
 
@@ -180,14 +185,16 @@ pub fn scenario_gains(scenario: &SaffScenario, params: &SaffParams) -> SaffGains
 
 /// Runs a scenario to its end (or to the first simulation error, kept in [`SaffRun::error`]).
 pub fn run_saff(scenario: &SaffScenario) -> Result<SaffRun, RunError> {
-    run_saff_until(scenario, &|| false)
+    run_saff_observed(scenario, &|| false, &mut |_| Ok(()))
 }
 
-/// [`run_saff`], asking `stop` before every step: `true` ends the run there, marked
-/// [`SaffRun::interrupted`].
-pub fn run_saff_until(
+/// [`run_saff`], handing each row to `on_row` as it is computed (e.g. to stream it to a file;
+/// an error ends the run, kept in [`SaffRun::error`]) and asking `stop` before every step:
+/// `true` ends the run there, marked [`SaffRun::interrupted`].
+pub fn run_saff_observed(
     scenario: &SaffScenario,
     stop: &dyn Fn() -> bool,
+    on_row: &mut dyn FnMut(&SaffRow) -> Result<(), String>,
 ) -> Result<SaffRun, RunError> {
     let (model, params) = scenario_model(scenario)?;
     let gains = scenario_gains(scenario, &params);
@@ -202,8 +209,8 @@ pub fn run_saff_until(
         reference: scenario.reference,
     };
     match scenario.simulator {
-        Simulator::Exact => run.exact(scenario, stop),
-        Simulator::Rapier => run.rapier(scenario, stop),
+        Simulator::Exact => run.exact(scenario, stop, on_row),
+        Simulator::Rapier => run.rapier(scenario, stop, on_row),
     }
 }
 
@@ -304,6 +311,7 @@ impl Controlled {
         &mut self,
         scenario: &SaffScenario,
         stop: &dyn Fn() -> bool,
+        on_row: &mut dyn FnMut(&SaffRow) -> Result<(), String>,
     ) -> Result<SaffRun, RunError> {
         let ground = match scenario.ground {
             Some((at, drop)) => Ground::breaking(at, drop),
@@ -314,45 +322,63 @@ impl Controlled {
             break_time: scenario.ground.map(|(at, _)| at),
             ..SaffRun::default()
         };
-        let records = {
-            let failure: RefCell<Option<String>> = RefCell::new(None);
-            let mut policy = |t: f64, s: &SaffState| -> f64 {
-                self.torque(t, &s.q(), &s.v()).unwrap_or_else(|e| {
-                    failure.borrow_mut().get_or_insert(e.to_string());
-                    f64::NAN
-                })
-            };
-            let steps = (scenario.duration / scenario.dt).round() as usize;
-            let mut records = vec![sim.record(&mut policy)?];
-            for _ in 0..steps {
-                if stop() {
-                    run.interrupted = true;
-                    break;
-                }
-                match sim.step(&mut policy) {
-                    Ok(record) => {
-                        run.landings.extend(record.landed_at);
-                        run.lift_offs.extend(record.lifted_off_at);
-                        records.push(record);
-                    }
-                    Err(e) => {
-                        // The simulator names the step and the quantity; a controller failure
-                        // on the way (e.g. at a non-finite state) says why.
-                        run.error = Some(match failure.borrow_mut().take() {
-                            Some(cause) => format!("{e} ({cause})"),
-                            None => e.to_string(),
-                        });
+        let failure: RefCell<Option<String>> = RefCell::new(None);
+        let steps = (scenario.duration / scenario.dt).round() as usize;
+        let first = sim.record(&mut |t: f64, s: &SaffState| self.policy(t, s, &failure))?;
+        self.keep(first, &mut run, on_row)?;
+        for _ in 0..steps {
+            if stop() {
+                run.interrupted = true;
+                break;
+            }
+            match sim.step(&mut |t: f64, s: &SaffState| self.policy(t, s, &failure)) {
+                Ok(record) => {
+                    run.landings.extend(record.landed_at);
+                    run.lift_offs.extend(record.lifted_off_at);
+                    if !self.keep(record, &mut run, on_row)? {
                         break;
                     }
                 }
+                Err(e) => {
+                    // The simulator names the step and the quantity; a controller failure
+                    // on the way (e.g. at a non-finite state) says why.
+                    run.error = Some(match failure.borrow_mut().take() {
+                        Some(cause) => format!("{e} ({cause})"),
+                        None => e.to_string(),
+                    });
+                    break;
+                }
             }
-            records
-        };
-        for record in records {
-            let row = self.row(record.state.t, &record.state, record.tau, record.w_foot)?;
-            run.rows.push(row);
         }
         Ok(run)
+    }
+
+    /// The simulator's policy: the joint force at a state, NaN (with the cause kept in
+    /// `failure`) when the controller fails there.
+    fn policy(&mut self, t: f64, s: &SaffState, failure: &RefCell<Option<String>>) -> f64 {
+        self.torque(t, &s.q(), &s.v()).unwrap_or_else(|e| {
+            failure.borrow_mut().get_or_insert(e.to_string());
+            f64::NAN
+        })
+    }
+
+    /// Turns a step's record into its row, hands it to `on_row` and keeps it; `false` when
+    /// `on_row` failed (its error then ends the run).
+    fn keep(
+        &mut self,
+        record: StepRecord,
+        run: &mut SaffRun,
+        on_row: &mut dyn FnMut(&SaffRow) -> Result<(), String>,
+    ) -> Result<bool, RunError> {
+        let row = self.row(record.state.t, &record.state, record.tau, record.w_foot)?;
+        run.rows.push(row);
+        match on_row(&row) {
+            Ok(()) => Ok(true),
+            Err(e) => {
+                run.error = Some(e);
+                Ok(false)
+            }
+        }
     }
 
     /// The same scenario in rapier: trunk and foot as bodies on vertical prismatic joints, the
@@ -361,6 +387,7 @@ impl Controlled {
         &mut self,
         scenario: &SaffScenario,
         stop: &dyn Fn() -> bool,
+        on_row: &mut dyn FnMut(&SaffRow) -> Result<(), String>,
     ) -> Result<SaffRun, RunError> {
         let foot = self.model.frames[self.model.frame_id("foot").expect("checked SAFF model")]
             .body
@@ -414,6 +441,10 @@ impl Controlled {
             };
             let row = self.row(t, &state, tau, w_foot)?;
             run.rows.push(row);
+            if let Err(e) = on_row(&row) {
+                run.error = Some(e);
+                break;
+            }
             if step == steps {
                 break;
             }

@@ -6,7 +6,7 @@
 //! leaves a half-written file and never replaces a good one with a broken one.
 
 use std::fs::File;
-use std::io::BufWriter;
+use std::io::{BufWriter, Write as _};
 use std::path::{Path, PathBuf};
 
 /// One output of a command: the flag that names it and the path it names.
@@ -178,5 +178,38 @@ impl Drop for StreamedFile {
         if self.out.take().is_some() {
             let _ = std::fs::remove_file(&self.tmp);
         }
+    }
+}
+
+/// A CSV written row by row as a run computes them (its header first), renamed into place
+/// when the run ends.
+pub struct CsvStream(Option<StreamedFile>);
+
+impl CsvStream {
+    /// Opens the CSV at `path` (if any) and writes its header.
+    pub fn new(path: Option<&Path>, header: &str) -> Result<Self, String> {
+        let mut file = path.map(StreamedFile::create).transpose()?;
+        if let Some(file) = file.as_mut() {
+            file.write(|out| writeln!(out, "{header}"))?;
+        }
+        Ok(CsvStream(file))
+    }
+
+    pub fn row(
+        &mut self,
+        write: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> std::io::Result<()>,
+    ) -> Result<(), String> {
+        self.0.as_mut().map_or(Ok(()), |file| file.write(write))
+    }
+
+    /// Hands the rows written so far to the file (for rows that come rarely, e.g. one per
+    /// trial).
+    pub fn flush(&mut self) -> Result<(), String> {
+        self.0.as_mut().map_or(Ok(()), StreamedFile::flush)
+    }
+
+    /// Completes the CSV: every row written is whole, and the file is renamed into place.
+    pub fn finish(self) -> Result<(), String> {
+        self.0.map_or(Ok(()), StreamedFile::finish)
     }
 }

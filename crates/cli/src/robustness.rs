@@ -5,7 +5,7 @@
 //! intervals; trials run on every core and the table is the same for the same seed.
 
 use crate::interrupt::Interrupt;
-use crate::output::{check_outputs, write_atomically, Output, StreamedFile};
+use crate::output::{check_outputs, write_atomically, CsvStream, Output};
 use crate::CliError;
 use clap::Args;
 use plotters::prelude::*;
@@ -17,7 +17,6 @@ use saffron_sim::whole_body_scenario::WholeBodyScenario;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::io::IsTerminal;
-use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
@@ -205,16 +204,7 @@ pub fn run(args: &RobustnessArgs, interrupt: &Interrupt) -> Result<String, CliEr
             })
         })
         .collect();
-    let mut csv = args
-        .csv
-        .as_deref()
-        .map(StreamedFile::create)
-        .transpose()
-        .map_err(CliError::Failed)?;
-    if let Some(file) = csv.as_mut() {
-        file.write(|out| writeln!(out, "{CSV_HEADER}"))
-            .map_err(CliError::Failed)?;
-    }
+    let csv = CsvStream::new(args.csv.as_deref(), CSV_HEADER).map_err(CliError::Failed)?;
     let finished = run_trials(&plan, args, &trials, interrupt, csv)?;
     let mut table = Table::new();
     for (trial, o) in trials
@@ -352,7 +342,7 @@ struct Results {
     outcomes: Vec<Option<Result<Option<Outcome>, String>>>,
     /// Trials `0..written` are settled: their rows are in the CSV (if finished).
     written: usize,
-    csv: Option<StreamedFile>,
+    csv: CsvStream,
     /// The first error writing the CSV.
     csv_error: Option<String>,
 }
@@ -367,10 +357,10 @@ impl Results {
                 None | Some(Err(_)) if all => None,
                 _ => break,
             };
-            if let (Some(o), Some(file)) = (outcome, self.csv.as_mut()) {
+            if let Some(o) = outcome {
                 let trial = &trials[self.written];
-                let written = file.write(|out| csv_row(out, plan, args, trial, o));
-                if let Err(e) = written.and_then(|()| file.flush()) {
+                let written = self.csv.row(|out| csv_row(out, plan, args, trial, o));
+                if let Err(e) = written.and_then(|()| self.csv.flush()) {
                     self.csv_error.get_or_insert(e);
                 }
             }
@@ -387,7 +377,7 @@ fn run_trials(
     args: &RobustnessArgs,
     trials: &[Trial],
     interrupt: &Interrupt,
-    csv: Option<StreamedFile>,
+    csv: CsvStream,
 ) -> Result<Vec<Option<Outcome>>, CliError> {
     let next = AtomicUsize::new(0);
     let done = AtomicUsize::new(0);
@@ -442,11 +432,9 @@ fn run_trials(
     if let Some(e) = results.csv_error.take() {
         return Err(CliError::Failed(e));
     }
-    if let Some(file) = results.csv.take() {
-        file.finish().map_err(CliError::Failed)?;
-    }
-    results
-        .outcomes
+    let Results { outcomes, csv, .. } = results;
+    csv.finish().map_err(CliError::Failed)?;
+    outcomes
         .into_iter()
         .map(|o| match o {
             Some(Ok(outcome)) => Ok(outcome),

@@ -6,7 +6,7 @@
 //! failure, or SIGINT/SIGTERM ([`Interrupt`]) — keeps what it computed up to then.
 
 use crate::interrupt::Interrupt;
-use crate::output::{check_outputs, write_atomically, Output, StreamedFile};
+use crate::output::{check_outputs, write_atomically, CsvStream, Output};
 use crate::plot::{plot_saff, plot_whole_body};
 use crate::CliError;
 use clap::Args;
@@ -18,7 +18,6 @@ use saffron_sim::whole_body_run::{
 };
 use saffron_sim::whole_body_scenario::{is_whole_body, WholeBodyScenario};
 use std::fmt::Write as _;
-use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 #[derive(Args)]
@@ -253,33 +252,6 @@ fn run_whole_body_scenario(args: &RunArgs, interrupt: &Interrupt) -> Result<Stri
         |title, tmp| plot_whole_body(&run, title, tmp),
         || whole_body_summary(&scenario, &run),
     )
-}
-
-/// A CSV written row by row as a run computes them (its header first), renamed into place
-/// when the run ends.
-struct CsvStream(Option<StreamedFile>);
-
-impl CsvStream {
-    /// Opens the CSV at `path` (if any) and writes its header.
-    fn new(path: Option<&Path>, header: &str) -> Result<Self, String> {
-        let mut file = path.map(StreamedFile::create).transpose()?;
-        if let Some(file) = file.as_mut() {
-            file.write(|out| writeln!(out, "{header}"))?;
-        }
-        Ok(CsvStream(file))
-    }
-
-    fn row(
-        &mut self,
-        write: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> std::io::Result<()>,
-    ) -> Result<(), String> {
-        self.0.as_mut().map_or(Ok(()), |file| file.write(write))
-    }
-
-    /// Completes the CSV: every row written is whole, and the file is renamed into place.
-    fn finish(self) -> Result<(), String> {
-        self.0.map_or(Ok(()), StreamedFile::finish)
-    }
 }
 
 /// The whole-body run's observer: each row to the CSV as it is computed, and a stop when a

@@ -9,7 +9,7 @@ use common::repo_path;
 use nalgebra::{DVector, Vector3};
 use saffron::control::task_force::actuated_dofs;
 use saffron::control::{
-    effort_limits, Allocation, AllocationSettings, ContactConstraints, Feedback,
+    effort_limits, Allocation, AllocationSettings, ContactConstraints, Feedback, Saturation,
     TaskForceController,
 };
 use saffron::multibody::{self as mb, load_urdf, Data, Model, Root};
@@ -58,6 +58,7 @@ fn controller(model: &Model) -> TaskForceController {
         feedback: Feedback::TaskForce,
         consistent_tasks: Vec::new(),
         max_flight_gain: f64::INFINITY,
+        saturation: Saturation::PerJoint,
     };
     let contacts = vec![Task::contact_frames(model, &SOLES).unwrap()];
     TaskForceController::with_settings(

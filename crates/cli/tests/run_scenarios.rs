@@ -330,6 +330,11 @@ fn bad_whole_body_scenarios_are_rejected_with_one_line_and_no_output() {
         &["com_stiffness"],
     );
     assert_rejected(
+        "wb_unknown_saturation",
+        &whole_body("saturation = \"per-limb\"", ""),
+        &["saturation", "per-limb", "per-chain"],
+    );
+    assert_rejected(
         "wb_zero_stiffness_cap",
         &whole_body("stiffness_cap = 0.0", ""),
         &["stiffness_cap"],

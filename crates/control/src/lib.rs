@@ -14,11 +14,13 @@ pub mod inverse_dynamics;
 pub mod reference;
 pub mod saff;
 pub mod sampled_loop;
+pub mod saturation;
 pub mod task_force;
 pub mod whole_body;
 
 pub use contact_detection::ContactDetector;
 pub use inverse_dynamics::{InverseDynamicsController, InverseDynamicsGains};
+pub use saturation::Saturation;
 pub use task_force::{
     effort_limits, Allocation, AllocationSettings, ContactConstraints, ControlError, CycleTimings,
     Feedback, TaskForceController,

@@ -22,6 +22,7 @@
 use crate::checks::{check_finite_inputs, check_sizes, check_task_gains};
 use crate::consistent_feedback::ConsistentFeedback;
 use crate::contact_wrench::LINEAR_ROWS;
+use crate::saturation::{add_saturated, serial_chains, Saturation};
 use nalgebra::{DMatrix, DVector};
 use saffron_multibody::{Data, JointKind, Model, ShapeMismatch};
 use saffron_qp::{Allocator, QpData, QpSettings, QpShape, QpStatus};
@@ -178,6 +179,10 @@ pub struct TaskForceController {
     /// Passive feedback: `τ_fb` (actuated DoFs), one task's `D x̃̇ + K x̃`, `Jᵀ` of it (nv), and
     /// the zero velocity at which the feedforward is evaluated.
     feedback_torque: DVector<f64>,
+    /// The serial chain of each actuated DoF, and one feedback scale per chain (scratch), for
+    /// [`Saturation::PerChain`].
+    chain_of: Vec<usize>,
+    chain_scale: Vec<f64>,
     feedback_k: Vec<DVector<f64>>,
     generalized: DVector<f64>,
     zero_velocity: Vec<f64>,
@@ -209,6 +214,8 @@ pub struct AllocationSettings {
     /// The bound `G_max` on the consistent feedback's flight gain (infinite: the unblended
     /// law; see [`crate::consistent_feedback`]).
     pub max_flight_gain: f64,
+    /// How the passive feedback meets the torque limits.
+    pub saturation: Saturation,
 }
 
 impl AllocationSettings {
@@ -221,6 +228,7 @@ impl AllocationSettings {
             feedback: Feedback::TaskForce,
             consistent_tasks: Vec::new(),
             max_flight_gain: f64::INFINITY,
+            saturation: Saturation::PerJoint,
         }
     }
 }
@@ -270,6 +278,7 @@ impl TaskForceController {
         settings: AllocationSettings,
     ) -> Self {
         let actuated = actuated_dofs(model);
+        let chain_of = serial_chains(model, &actuated);
         let task_states: Vec<TaskState> = tasks
             .iter()
             .map(|(t, _)| TaskState::new(model, t))
@@ -351,6 +360,8 @@ impl TaskForceController {
             u: DVector::zeros(nu),
             torques: DVector::zeros(actuated.len()),
             feedback_torque: DVector::zeros(nu),
+            chain_scale: vec![1.0; chain_of.iter().max().map_or(0, |c| c + 1)],
+            chain_of,
             feedback_k: tasks_dims.iter().map(|&n| DVector::zeros(n)).collect(),
             generalized: DVector::zeros(model.nv),
             zero_velocity: vec![0.0; model.nv],
@@ -499,17 +510,27 @@ impl TaskForceController {
         }
     }
 
-    /// Passive feedback: the total torque `τ_ff + τ_fb` clipped to the torque limits. The QP
-    /// keeps the limits (and the cones and CoP rows) on its own share `τ_ff`, which makes it
-    /// feasible whenever holding the robot's weight is; constraining the feedback's share too
-    /// would make the allocation a second, non-passive feedback on the state in flight (where
-    /// the estimate is wrong) and the QP infeasible whenever the feedback saturates.
+    /// Passive feedback: the total torque `τ_ff + τ_fb` within the torque limits, as
+    /// [`AllocationSettings::saturation`] says. The QP keeps the limits (and the cones and CoP
+    /// rows) on its own share `τ_ff`, which makes it feasible whenever holding the robot's
+    /// weight is; constraining the feedback's share too would make the allocation a second,
+    /// non-passive feedback on the state in flight (where the estimate is wrong) and the QP
+    /// infeasible whenever the feedback saturates.
     fn add_clipped_feedback(&mut self) {
-        self.u += &self.feedback_torque;
-        if let Some(limits) = &self.settings.torque_limits {
-            for (u, &limit) in self.u.iter_mut().zip(limits.iter()) {
-                *u = u.clamp(-limit, limit);
-            }
+        let Some(limits) = &self.settings.torque_limits else {
+            self.u += &self.feedback_torque;
+            return;
+        };
+        let n = self.actuated.len().min(limits.len());
+        add_saturated(
+            self.settings.saturation,
+            (&self.chain_of[..n], &mut self.chain_scale),
+            &limits.as_slice()[..n],
+            &self.feedback_torque.as_slice()[..n],
+            &mut self.u.as_mut_slice()[..n],
+        );
+        for i in n..self.u.len() {
+            self.u[i] += self.feedback_torque[i];
         }
     }
 

@@ -29,6 +29,7 @@
 
 use crate::checks::{check_gain, check_period};
 use crate::sampled_loop::{self, LoopSpectrum, Plant};
+use crate::saturation::Saturation;
 use crate::task_force::{
     actuated_dofs, effort_limits, Allocation, AllocationSettings, ContactConstraints, ControlError,
     Feedback, TaskForceController,
@@ -110,6 +111,8 @@ pub struct WholeBodyGains {
     /// The bound `G_max` on the consistent feedback's flight gain
     /// ([`crate::consistent_feedback`]).
     pub max_flight_gain: f64,
+    /// How the passive feedback meets the torque limits ([`Saturation`]).
+    pub saturation: Saturation,
 }
 
 impl Default for WholeBodyGains {
@@ -129,6 +132,7 @@ impl Default for WholeBodyGains {
             sampling: SamplingDesign::Analyzed { gain_margin: 1.5 },
             feedback: Feedback::Passive,
             max_flight_gain: 10.0,
+            saturation: Saturation::PerJoint,
         }
     }
 }
@@ -521,6 +525,7 @@ impl WholeBodyController {
             feedback: config.gains.feedback,
             consistent_tasks: consistent_tasks(plans.len()).to_vec(),
             max_flight_gain: config.gains.max_flight_gain,
+            saturation: config.gains.saturation,
         };
         let mut controller = TaskForceController::with_settings(
             model,

@@ -10,6 +10,7 @@ use saffron_control::reference::{whole_body_tasks, WholeBodyTask};
 use saffron_control::whole_body::{
     SamplingDesign, WholeBodyConfig, WholeBodyController, WholeBodyGains, WholeBodyKind,
 };
+use saffron_control::Saturation;
 use saffron_multibody::{Data, Model};
 use saffron_qp::QpStatus;
 use saffron_sim::standing::stand_on_ground;
@@ -41,6 +42,17 @@ fn gains(overrides: Option<&Bound<'_, PyDict>>) -> PyResult<WholeBodyGains> {
     };
     for (key, value) in overrides.iter() {
         let key: String = key.extract()?;
+        if key == "saturation" {
+            let name: String = value
+                .extract()
+                .map_err(|_| value_error("saturation: not a string".to_string()))?;
+            g.saturation = Saturation::parse(&name).ok_or_else(|| {
+                value_error(format!(
+                    "saturation = \"{name}\" is not one of per-joint, per-chain"
+                ))
+            })?;
+            continue;
+        }
         let value: f64 = value
             .extract()
             .map_err(|_| value_error(format!("{key}: not a number")))?;
@@ -76,7 +88,7 @@ fn gains(overrides: Option<&Bound<'_, PyDict>>) -> PyResult<WholeBodyGains> {
             "stiffness_cap" => &mut g.stiffness_cap,
             _ => {
                 return Err(value_error(format!(
-                    "unknown gain '{key}' (expected one of {})",
+                    "unknown gain '{key}' (expected one of {}, saturation)",
                     GAIN_KEYS.join(", ")
                 )))
             }

@@ -244,6 +244,9 @@ def test_controller_input_errors_raise_value_error():
         saffron.WholeBodyController(m, feet=FEET, sole=SOLE, com_stifness=1.0)
     with pytest.raises(ValueError, match="com_stiffness = -1 must be a positive number"):
         saffron.WholeBodyController(m, feet=FEET, sole=SOLE, com_stiffness=-1.0)
+    with pytest.raises(ValueError, match='saturation = "per-limb" is not one of'):
+        saffron.WholeBodyController(m, feet=FEET, sole=SOLE, saturation="per-limb")
+    saffron.WholeBodyController(m, feet=FEET, sole=SOLE, saturation="per-chain")
     _, q0, c = biped_controller()
     with pytest.raises(ValueError, match="position of the com reference: expected 3 values, got 2"):
         c.set_reference("com", [0.0, 0.0])

@@ -31,6 +31,8 @@
 //! feedback = "passive"                   # or "consistent": CoM and trunk impedance through
 //!                                        # the planned contacts' dynamics
 //! max_flight_gain = 10.0                 # the consistent law's flight gain bound (≥ 1)
+//! saturation = "per-chain"               # or "per-joint" (default): how the passive feedback
+//!                                        # meets the torque limits (see control::saturation)
 //! [reference]
 //! com_sine = { axis = "y", amplitude = 0.03, frequency = 0.5 }
 //! [ground]
@@ -45,7 +47,7 @@
 use crate::loop_controller::ControllerKind;
 use crate::scenario::ScenarioError;
 use saffron_control::whole_body::{SamplingDesign, WholeBodyConfig, WholeBodyGains};
-use saffron_control::{ContactConstraints, Feedback};
+use saffron_control::{ContactConstraints, Feedback, Saturation};
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -132,6 +134,7 @@ struct ControllerTable {
     posture_weight: Option<f64>,
     feedback: Option<String>,
     max_flight_gain: Option<f64>,
+    saturation: Option<String>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -473,6 +476,13 @@ fn gains(
                 "[controller] feedback = \"{other}\" is not one of passive, consistent"
             )))
         }
+    }
+    if let Some(name) = table.saturation.as_deref() {
+        g.saturation = Saturation::parse(name).ok_or_else(|| {
+            err(format!(
+                "[controller] saturation = \"{name}\" is not one of per-joint, per-chain"
+            ))
+        })?;
     }
     if let Some(bound) = table.max_flight_gain {
         if bound.is_nan() || bound < 1.0 {

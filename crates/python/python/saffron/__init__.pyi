@@ -191,7 +191,7 @@ class WholeBodyController:
         trunk: Optional[str] = None,
         friction: float = 0.8,
         dt: float = 0.001,
-        **gains_kw: float,
+        **gains_kw: Union[float, str],
     ) -> WholeBodyController:
         """Build at ``(q, v)`` (default: the neutral configuration standing on the first
         foot, at rest). Releases the GIL while the gains are designed."""

@@ -7,8 +7,9 @@ mod common;
 
 use common::repo_path;
 use saffron::control::whole_body::WholeBodyKind;
+use saffron::control::Saturation;
 use saffron::sim::loop_controller::ControllerKind;
-use saffron::sim::robustness::{Trials, DEFAULT_PUSH};
+use saffron::sim::robustness::{outcome, Trials, DEFAULT_PUSH};
 use saffron::sim::whole_body_run::{run_whole_body, WholeBodyRun};
 use saffron::sim::whole_body_scenario::WholeBodyScenario;
 
@@ -181,6 +182,36 @@ fn a_real_robot_unitree_g1_lands_and_stands_again() {
     assert!(settled.iter().all(|r| r.feet_in_contact == 2));
     assert!(rel < 0.01, "relative error after landing {rel}");
     assert!(tilt < 10.0, "trunk tilt after landing {tilt}°");
+}
+
+/// From 0.8 m the G1 lands at 4 m/s with its torques at their limits (ankles 50 N·m, waist
+/// 35 N·m). With the feedback of each limb scaled as one (`saturation = "per-chain"`, the
+/// scenario's) it stands again (the robustness benchmark's criterion, 6 s); with each joint clipped on its own the ankles' share is cut
+/// while the knees and hips keep theirs, the ground's impulse no longer passes under the CoM,
+/// and the robot rocks onto its heels and falls over.
+#[test]
+fn the_g1_lands_from_0_8_m_and_stands_again_when_each_limb_saturates_as_one() {
+    let stands_again = |saturation: Saturation| {
+        let mut scenario = WholeBodyScenario::load(&repo_path("scenarios/g1_fall.toml")).unwrap();
+        scenario.gains.saturation = saturation;
+        scenario.ground.as_mut().unwrap().1 = 0.8;
+        scenario.duration = 6.0;
+        let run = run_whole_body(&scenario).unwrap();
+        assert!(run.landing.is_some());
+        // The weight only scales the peak force, which is not judged here.
+        let judged = outcome(&run, 1.0, 0.8, scenario.dt);
+        eprintln!(
+            "G1 0.8 m, {}: landing {:?}, last second: tilt ≤ {:.2}°, |v_com| ≤ {:.4} m/s, stands again: {}",
+            saturation.name(),
+            run.landing,
+            judged.tilt_deg,
+            judged.com_speed,
+            judged.stands_again
+        );
+        judged.stands_again
+    };
+    assert!(stands_again(Saturation::PerChain));
+    assert!(!stands_again(Saturation::PerJoint));
 }
 
 /// The scenario's `substeps` reaches rapier: the first 0.3 s of standing with one substep and

@@ -221,7 +221,10 @@ fn a_non_finite_state_or_reference_is_an_error_not_zero_torques() {
         result.cloned().unwrap_err().to_string()
     };
     let nan = Vector3::new(f64::NAN, 0.0, 0.0);
-    assert_eq!(error(&q, &v, nan), "the reference of task 0 is not finite");
+    assert_eq!(
+        error(&q, &v, nan),
+        "the reference of task com relative to 'left_sole' is not finite"
+    );
     let mut bad_v = v.clone();
     bad_v[7] = f64::INFINITY;
     assert_eq!(error(&q, &bad_v, Vector3::zeros()), "v[7] is not finite");

@@ -36,11 +36,12 @@ pub(crate) fn check_sizes(
 }
 
 /// A cycle's state and references must be finite: the allocation would answer NaN with its
-/// zero fallback, and the torques would hide why.
+/// zero fallback, and the torques would hide why. `task_name(k)` names task `k` in the error.
 pub(crate) fn check_finite_inputs(
     q: &[f64],
     v: &[f64],
     references: &[TaskReference],
+    task_name: impl Fn(usize) -> String,
 ) -> Result<(), ControlError> {
     let first_bad = |name: &str, values: &[f64]| {
         values
@@ -53,7 +54,8 @@ pub(crate) fn check_finite_inputs(
     }
     match references.iter().position(|r| !r.is_finite()) {
         Some(task) => Err(ControlError::NonFiniteInput(format!(
-            "the reference of task {task}"
+            "the reference of task {}",
+            task_name(task)
         ))),
         None => Ok(()),
     }
@@ -81,12 +83,15 @@ pub(crate) fn check_gain(name: &str, value: f64) -> Result<(), ControlError> {
 }
 
 /// Each task's stiffness and damping have one finite entry per task row.
-pub(crate) fn check_task_gains(tasks: &[(Task, TaskGains)]) -> Result<(), ControlError> {
-    for (index, (task, gains)) in tasks.iter().enumerate() {
+pub(crate) fn check_task_gains(
+    model: &Model,
+    tasks: &[(Task, TaskGains)],
+) -> Result<(), ControlError> {
+    for (task, gains) in tasks {
         for (what, values) in [("stiffness", &gains.stiffness), ("damping", &gains.damping)] {
             if values.len() != task.dim() {
                 return Err(ControlError::GainLength {
-                    task: index,
+                    task: task.describe(model),
                     what,
                     expected: task.dim(),
                     got: values.len(),
@@ -94,7 +99,7 @@ pub(crate) fn check_task_gains(tasks: &[(Task, TaskGains)]) -> Result<(), Contro
             }
             if let Some(row) = values.iter().position(|g| !g.is_finite()) {
                 return Err(ControlError::NonFiniteGain {
-                    name: format!("{what}[{row}] of task {index}"),
+                    name: format!("{what}[{row}] of task {}", task.describe(model)),
                     value: values[row],
                 });
             }

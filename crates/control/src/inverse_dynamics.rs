@@ -252,10 +252,6 @@ pub struct InverseDynamicsController {
     wrenches: DVector<f64>,
 }
 
-fn task_error(index: usize) -> impl Fn(TaskError) -> ControlError {
-    move |source| ControlError::Task { index, source }
-}
-
 /// The nominal foot orientation `nominal` turned about the vertical to the heading of
 /// `current`: `R_z(ψ − ψ_nom) R_nom`, with each heading `ψ` the direction of the frame's x
 /// axis projected on the ground (its y axis when x is within 1e-6 of vertical). Nominal feet
@@ -376,35 +372,31 @@ impl InverseDynamicsController {
     ) -> Result<Self, ControlError> {
         gains.check()?;
         if config.feet.is_empty() {
-            return Err(task_error(0)(TaskError::UnknownFrame(
-                "(no feet given)".into(),
-            )));
+            return Err(ControlError::NoFeet);
         }
-        let trunk_name = trunk_frame(model, config).map_err(task_error(1))?;
-        let frame_id = |name: &str, index: usize| {
+        let unknown = ControlError::UnknownName;
+        let trunk_name = trunk_frame(model, config).map_err(unknown)?;
+        let frame_id = |name: &str| {
             model
                 .frame_id(name)
-                .ok_or_else(|| task_error(index)(TaskError::UnknownFrame(name.into())))
+                .ok_or_else(|| unknown(TaskError::UnknownFrame(name.into())))
         };
-        let trunk = frame_id(&trunk_name, 1)?;
+        let trunk = frame_id(&trunk_name)?;
         let foot_frames = config
             .feet
             .iter()
-            .enumerate()
-            .map(|(i, f)| frame_id(f, 2 + i))
+            .map(|f| frame_id(f))
             .collect::<Result<Vec<_>, _>>()?;
         let nf = foot_frames.len();
-        let com_task = Task::center_of_mass(&[0, 1, 2]).map_err(task_error(0))?;
-        let trunk_task =
-            Task::contact_frames(model, &[trunk_name.as_str()]).map_err(task_error(1))?;
+        let com_task = Task::center_of_mass(&[0, 1, 2]).map_err(unknown)?;
+        let trunk_task = Task::contact_frames(model, &[trunk_name.as_str()]).map_err(unknown)?;
         let foot_tasks = config
             .feet
             .iter()
-            .enumerate()
-            .map(|(i, f)| Task::contact_frames(model, &[f.as_str()]).map_err(task_error(2 + i)))
+            .map(|f| Task::contact_frames(model, &[f.as_str()]).map_err(unknown))
             .collect::<Result<Vec<_>, _>>()?;
         let posture_task =
-            Task::joint_posture(model, &actuated_joint_names(model)).map_err(task_error(2 + nf))?;
+            Task::joint_posture(model, &actuated_joint_names(model)).map_err(unknown)?;
         let actuated = actuated_dofs(model);
         let (nv, na) = (model.nv, actuated.len());
         let layout = Layout::new(nf, na);
@@ -629,7 +621,7 @@ impl InverseDynamicsController {
         v: &[f64],
     ) -> Result<(), ControlError> {
         check_sizes(self.accelerations.len(), model, data, q, v)?;
-        check_finite_inputs(q, v, &[])
+        check_finite_inputs(q, v, &[], |_| String::new())
     }
 
     /// One control cycle at `(q, v)`: the actuated torques, in [`Self::actuated`] order.

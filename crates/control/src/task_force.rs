@@ -91,10 +91,17 @@ pub enum Feedback {
 /// Why a controller could not be built or could not compute a cycle.
 #[derive(Debug, Error, PartialEq)]
 pub enum ControlError {
-    #[error("task {index}: {source}")]
-    Task { index: usize, source: TaskError },
-    #[error("contact {index}: {source}")]
-    Contact { index: usize, source: TaskError },
+    /// A task (named by [`Task::describe`]) failed.
+    #[error("task {task}: {source}")]
+    Task { task: String, source: TaskError },
+    /// The planned contacts (named by [`Task::describe`]) failed.
+    #[error("{contact}: {source}")]
+    Contact { contact: String, source: TaskError },
+    /// A foot, trunk or joint name the model does not have, when a controller is built.
+    #[error(transparent)]
+    UnknownName(TaskError),
+    #[error("a whole-body controller needs at least one foot (none given)")]
+    NoFeet,
     #[error("the task forces do not determine the inputs (singular allocation)")]
     SingularAllocation,
     #[error("expected {expected} references, got {got}")]
@@ -122,7 +129,7 @@ pub enum ControlError {
     NonFiniteGain { name: String, value: f64 },
     #[error("task {task}: {what} has {got} values, the task has {expected} rows")]
     GainLength {
-        task: usize,
+        task: String,
         what: &'static str,
         expected: usize,
         got: usize,
@@ -430,23 +437,20 @@ impl TaskForceController {
             });
         }
         check_sizes(self.zero_velocity.len(), model, data, q, v)?;
-        check_finite_inputs(q, v, references)?;
-        check_task_gains(&self.tasks)?;
+        check_finite_inputs(q, v, references, |k| self.tasks[k].0.describe(model))?;
+        check_task_gains(model, &self.tasks)?;
         let passive = self.settings.feedback != Feedback::TaskForce;
         // Passive feedback: the allocation sees the robot at rest (gravity only).
         let dynamics_velocity = if passive { &self.zero_velocity[..] } else { v };
         let start = Instant::now();
         update_dynamics(model, data, q, dynamics_velocity);
         let dynamics_done = Instant::now();
-        for (index, (contact, state)) in self
-            .contacts
-            .iter()
-            .zip(&mut self.contact_states)
-            .enumerate()
-        {
+        for (contact, state) in self.contacts.iter().zip(&mut self.contact_states) {
             contact.update_kinematics(model, data, q, v, state);
-            update_task_dynamics(model, data, state)
-                .map_err(|source| ControlError::Contact { index, source })?;
+            update_task_dynamics(model, data, state).map_err(|source| ControlError::Contact {
+                contact: contact.describe(model),
+                source,
+            })?;
         }
         self.feedback_torque.fill(0.0);
         let mut row0 = 0;
@@ -454,8 +458,10 @@ impl TaskForceController {
             self.tasks.iter().zip(&mut self.task_states).enumerate()
         {
             task.update_kinematics(model, data, q, v, state);
-            update_task_dynamics(model, data, state)
-                .map_err(|source| ControlError::Task { index, source })?;
+            update_task_dynamics(model, data, state).map_err(|source| ControlError::Task {
+                task: task.describe(model),
+                source,
+            })?;
             let desired = &mut self.desired_k[index];
             if passive {
                 feedforward_task_force(state, &references[index], desired);

@@ -291,11 +291,14 @@ fn consistent_tasks(n: usize) -> [usize; 2] {
 }
 
 /// Diagonal task inertias `λ_i = 1/(Λ⁻¹)_ii` of one task.
-fn row_inertias(inertia: &nalgebra::DMatrix<f64>, index: usize) -> Result<Vec<f64>, ControlError> {
+fn row_inertias(
+    inertia: &nalgebra::DMatrix<f64>,
+    task: impl FnOnce() -> String,
+) -> Result<Vec<f64>, ControlError> {
     let mut inverse = inertia.clone();
     if !saffron_tasks::mptc::invert_spd_in_place(&mut inverse) {
         return Err(ControlError::Task {
-            index,
+            task: task(),
             source: TaskError::SingularTaskInertia,
         });
     }
@@ -492,13 +495,9 @@ impl WholeBodyController {
         check_period(config.dt)?;
         config.gains.check()?;
         if config.feet.is_empty() {
-            return Err(ControlError::Task {
-                index: 0,
-                source: TaskError::UnknownFrame("(no feet given)".into()),
-            });
+            return Err(ControlError::NoFeet);
         }
-        let plans =
-            plan(model, config, kind).map_err(|source| ControlError::Task { index: 0, source })?;
+        let plans = plan(model, config, kind).map_err(ControlError::UnknownName)?;
         let feet: Vec<&str> = config
             .feet
             .iter()
@@ -509,8 +508,7 @@ impl WholeBodyController {
         let contacts = if feet.is_empty() {
             Vec::new()
         } else {
-            vec![Task::contact_frames(model, &feet)
-                .map_err(|source| ControlError::Contact { index: 0, source })?]
+            vec![Task::contact_frames(model, &feet).map_err(ControlError::UnknownName)?]
         };
         let weights = plans.iter().map(|p| p.weight).collect();
         let tasks = plans
@@ -544,8 +542,8 @@ impl WholeBodyController {
         let states = controller.task_states().to_vec();
         let mut row_inertia = states
             .iter()
-            .enumerate()
-            .map(|(index, state)| row_inertias(&state.inertia, index))
+            .zip(&plans)
+            .map(|(state, plan)| row_inertias(&state.inertia, || plan.task.describe(model)))
             .collect::<Result<Vec<_>, _>>()?;
         if config.gains.feedback == Feedback::Consistent {
             // In flight the consistent law's rows act as if up to G_max times lighter.

@@ -114,14 +114,14 @@ fn task_force_cycle_rejects_a_non_finite_gain() {
     let error = c.torque(&model, &mut data, &Q, &V).unwrap_err();
     assert_eq!(
         error.to_string(),
-        "gain damping[0] of task 0 = inf is not finite"
+        "gain damping[0] of task com relative to 'foot' = inf is not finite"
     );
     c.inner.tasks[0].1.damping[0] = 500.0;
     c.inner.tasks[0].1.stiffness[0] = f64::NAN;
     let error = c.torque(&model, &mut data, &Q, &V).unwrap_err();
     assert!(
         matches!(&error, ControlError::NonFiniteGain { name, value }
-            if name == "stiffness[0] of task 0" && value.is_nan()),
+            if name == "stiffness[0] of task com relative to 'foot'" && value.is_nan()),
         "{error}"
     );
 }
@@ -136,7 +136,7 @@ fn task_force_cycle_rejects_gains_of_the_wrong_length() {
     assert_eq!(
         error,
         ControlError::GainLength {
-            task: 0,
+            task: "com relative to 'foot'".into(),
             what: "stiffness",
             expected: 1,
             got: 2
@@ -286,4 +286,27 @@ fn the_sampled_loop_analysis_rejects_a_zero_period() {
     let mut policy = |_: &[f64], _: &[f64], _: &mut [f64]| Ok(());
     let error = spectrum(&model, &Plant::Flight, 0.0, &Q, &V, &mut policy).unwrap_err();
     assert_eq!(error, ControlError::BadPeriod { dt: 0.0 });
+}
+
+#[test]
+fn whole_body_errors_name_the_foot_or_the_missing_feet() {
+    let robot = biped();
+    let mut data = Data::new(&robot.model);
+    let v = vec![0.0; robot.model.nv];
+    let q = robot.q.as_slice();
+    let build = |config: &saffron_control::whole_body::WholeBodyConfig, data: &mut Data| {
+        WholeBodyController::new(&robot.model, data, config, WholeBodyKind::Rcf, q, &v).err()
+    };
+    let mut no_feet = robot.config.clone();
+    no_feet.feet.clear();
+    let error = build(&no_feet, &mut data).unwrap();
+    assert_eq!(error, ControlError::NoFeet);
+    assert_eq!(
+        error.to_string(),
+        "a whole-body controller needs at least one foot (none given)"
+    );
+    let mut hoof = robot.config.clone();
+    hoof.feet[1] = "hoof".into();
+    let error = build(&hoof, &mut data).unwrap();
+    assert_eq!(error.to_string(), "no frame named 'hoof'");
 }

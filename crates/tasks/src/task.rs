@@ -224,6 +224,37 @@ impl Task {
         }
     }
 
+    /// A name for the task in messages, with its frames' names: `com relative to 'left_sole'`,
+    /// `orientation of 'pelvis' relative to 'left_sole'`, `posture`, `contacts at 'left_sole',
+    /// 'right_sole'`.
+    pub fn describe(&self, model: &Model) -> String {
+        let name = |frame: &usize| {
+            model
+                .frames
+                .get(*frame)
+                .map_or_else(|| format!("frame {frame}"), |f| format!("'{}'", f.name))
+        };
+        match &self.kind {
+            TaskKind::CenterOfMass => "com".into(),
+            TaskKind::FramePosition { frame } => format!("position of {}", name(frame)),
+            TaskKind::RelativeComToFrame { frame } => format!("com relative to {}", name(frame)),
+            TaskKind::RelativeComInFrame { frame } => {
+                format!("com in the axes of {}", name(frame))
+            }
+            TaskKind::RelativeFramePosition { frame, base } => {
+                format!("position of {} relative to {}", name(frame), name(base))
+            }
+            TaskKind::RelativeOrientation { frame, base } => {
+                format!("orientation of {} relative to {}", name(frame), name(base))
+            }
+            TaskKind::JointPosture { .. } => "posture".into(),
+            TaskKind::FrameMotions { frames } => format!(
+                "contacts at {}",
+                frames.iter().map(name).collect::<Vec<_>>().join(", ")
+            ),
+        }
+    }
+
     /// Dimension of the task coordinate.
     pub fn dim(&self) -> usize {
         match &self.kind {

@@ -59,7 +59,7 @@ class Scenario:
     dt: float
     breaks_at: float
     friction: float
-    gains: Dict[str, float]
+    gains: Dict[str, object]
 
     @staticmethod
     def load(path: Path) -> "Scenario":
@@ -68,7 +68,7 @@ class Scenario:
         ground = table.get("ground")
         if not ground:
             raise SystemExit(f"{path}: robustness needs a [ground] that breaks away")
-        gains = {k: float(v) for k, v in table.get("controller", {}).items() if k != "kind"}
+        gains = {k: v if isinstance(v, str) else float(v) for k, v in table.get("controller", {}).items() if k != "kind"}
         return Scenario(
             path=Path(path),
             urdf=(Path(path).parent / table["model"]).resolve(),

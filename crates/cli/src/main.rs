@@ -39,7 +39,7 @@ enum Command {
     Run(run::RunArgs),
     /// Write the 3D replay (one self-contained HTML file) of a recording.
     Replay(replay::ReplayArgs),
-    /// Contact-robustness benchmark: drop heights × perturbations, RCF against absolute-com.
+    /// Contact-robustness benchmark: drop heights × perturbations × controllers, stand-again shares.
     Robustness(robustness::RobustnessArgs),
 }
 

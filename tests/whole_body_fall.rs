@@ -186,9 +186,9 @@ fn a_real_robot_unitree_g1_lands_and_stands_again() {
 
 /// From 0.8 m the G1 lands at 4 m/s with its torques at their limits (ankles 50 N·m, waist
 /// 35 N·m). With the feedback of each limb scaled as one (`saturation = "per-chain"`, the
-/// scenario's) it stands again (the robustness benchmark's criterion, 6 s); with each joint clipped on its own the ankles' share is cut
-/// while the knees and hips keep theirs, the ground's impulse no longer passes under the CoM,
-/// and the robot rocks onto its heels and falls over.
+/// scenario's) it stands again (the robustness benchmark's criterion, 6 s); with each joint
+/// clipped on its own (the ankles cut to their limit while the knees and hips keep their share)
+/// it falls over.
 #[test]
 fn the_g1_lands_from_0_8_m_and_stands_again_when_each_limb_saturates_as_one() {
     let stands_again = |saturation: Saturation| {

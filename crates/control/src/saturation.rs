@@ -10,7 +10,11 @@
 //! (a leg from the hip to the ankle, an arm, a finger) by one factor, the largest in `[0, 1]`
 //! that keeps every joint of the chain within its limit: each limb's feedback keeps its
 //! direction and only its magnitude saturates, as a feedback through a single actuator would.
-//! Scaling a passive feedback by a factor in `[0, 1]` keeps its damping dissipative.
+//! Neither rule keeps the passivity of [`crate::Feedback::Passive`] in general: one factor for
+//! the whole robot would keep its damping dissipative, but with one factor per chain the
+//! damping `diag(α) B` (B the feedback's joint damping) is no longer symmetric, and clipping
+//! per joint is the same with each joint its own chain. Which works better is measured:
+//! `docs/robustness.md`.
 
 use saffron_multibody::Model;
 

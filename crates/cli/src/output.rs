@@ -3,7 +3,9 @@
 //! Outputs are checked before anything runs ([`check_outputs`]): none may name an input or
 //! another output, and each directory must take a new file. Files are written next to their
 //! target and renamed into place ([`write_atomically`], [`StreamedFile`]), so a failed run never
-//! leaves a half-written file and never replaces a good one with a broken one.
+//! leaves a half-written file and never replaces a good one with a broken one. An output that
+//! exists and is not a regular file (`/dev/null`, `/dev/stdout`, a named pipe) is written
+//! directly: renaming a file onto a device would replace the device.
 
 use std::fs::File;
 use std::io::{BufWriter, Write as _};
@@ -43,6 +45,13 @@ pub fn check_outputs(outputs: &[Output], inputs: &[&Path]) -> Result<(), String>
     let mut seen: Vec<(&'static str, PathBuf)> = Vec::new();
     for out in outputs {
         let name = out.path.display();
+        if !out.directory && is_special(out.path) {
+            std::fs::OpenOptions::new()
+                .write(true)
+                .open(out.path)
+                .map_err(|e| format!("{} {name}: {e}", out.flag))?;
+            continue;
+        }
         let id = identity(out.path).unwrap_or_else(|| out.path.to_path_buf());
         if inputs.contains(&id) {
             return Err(format!(
@@ -68,6 +77,12 @@ pub fn check_outputs(outputs: &[Output], inputs: &[&Path]) -> Result<(), String>
         }
     }
     Ok(())
+}
+
+/// An existing path that is neither a regular file nor a directory (a device, a pipe, a
+/// socket), following symbolic links.
+fn is_special(path: &Path) -> bool {
+    std::fs::metadata(path).is_ok_and(|m| !m.is_file() && !m.is_dir())
 }
 
 /// The directory a file is written in (`.` for a bare file name).
@@ -114,6 +129,9 @@ pub fn write_atomically(
     path: &Path,
     write: impl FnOnce(&Path) -> Result<(), String>,
 ) -> Result<(), String> {
+    if is_special(path) {
+        return write(path).map_err(|e| format!("{}: {e}", path.display()));
+    }
     std::fs::create_dir_all(parent(path)).map_err(|e| format!("{}: {e}", path.display()))?;
     let tmp = temporary(path);
     let result = write(&tmp).and_then(|()| std::fs::rename(&tmp, path).map_err(|e| e.to_string()));
@@ -128,15 +146,22 @@ pub fn write_atomically(
 /// removed and the target left as it was.
 pub struct StreamedFile {
     path: PathBuf,
-    tmp: PathBuf,
+    /// The temporary sibling; `None` for a device or pipe, written directly.
+    tmp: Option<PathBuf>,
     out: Option<BufWriter<File>>,
 }
 
 impl StreamedFile {
     pub fn create(path: &Path) -> Result<StreamedFile, String> {
-        std::fs::create_dir_all(parent(path)).map_err(|e| format!("{}: {e}", path.display()))?;
-        let tmp = temporary(path);
-        let file = File::create(&tmp).map_err(|e| format!("{}: {e}", path.display()))?;
+        let error = |e: std::io::Error| format!("{}: {e}", path.display());
+        let (file, tmp) = if is_special(path) {
+            let file = std::fs::OpenOptions::new().write(true).open(path);
+            (file.map_err(error)?, None)
+        } else {
+            std::fs::create_dir_all(parent(path)).map_err(error)?;
+            let tmp = temporary(path);
+            (File::create(&tmp).map_err(error)?, Some(tmp))
+        };
         Ok(StreamedFile {
             path: path.to_path_buf(),
             tmp,
@@ -168,15 +193,18 @@ impl StreamedFile {
         let file = out
             .into_inner()
             .map_err(|e| format!("{name}: {}", e.error()))?;
+        let Some(tmp) = &self.tmp else {
+            return Ok(());
+        };
         file.sync_all().map_err(|e| format!("{name}: {e}"))?;
-        std::fs::rename(&self.tmp, &self.path).map_err(|e| format!("{name}: {e}"))
+        std::fs::rename(tmp, &self.path).map_err(|e| format!("{name}: {e}"))
     }
 }
 
 impl Drop for StreamedFile {
     fn drop(&mut self) {
-        if self.out.take().is_some() {
-            let _ = std::fs::remove_file(&self.tmp);
+        if let (Some(_), Some(tmp)) = (self.out.take(), &self.tmp) {
+            let _ = std::fs::remove_file(tmp);
         }
     }
 }

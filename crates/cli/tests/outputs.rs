@@ -353,3 +353,71 @@ fn the_first_row_reports_the_feet_that_start_on_the_ground() {
         assert_eq!(row.split(',').nth(column), Some("2"), "{row}");
     }
 }
+
+/// A named pipe as the CSV and the plot (as `/dev/null` or `/dev/stdout` would be): written
+/// through, and still a pipe afterwards. Renaming a finished file onto it would replace it
+/// (as root, `--csv /dev/null` would replace the device). The pipe's reader opens without
+/// blocking, so a regression fails here instead of hanging.
+#[cfg(target_os = "linux")]
+#[test]
+fn a_device_or_pipe_output_is_written_through_not_replaced() {
+    use std::io::Read;
+    use std::os::unix::fs::{FileTypeExt, OpenOptionsExt};
+    const O_NONBLOCK: i32 = 0o4000;
+    let dir = out_dir("pipe");
+    let pipe = dir.join("rows.csv");
+    let made = Command::new("mkfifo").arg(&pipe).status();
+    if !made.is_ok_and(|s| s.success()) {
+        eprintln!("no mkfifo: skipped");
+        return;
+    }
+    let mut reader = std::fs::OpenOptions::new()
+        .read(true)
+        .custom_flags(O_NONBLOCK)
+        .open(&pipe)
+        .unwrap();
+    let pipe_name = pipe.display().to_string();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_saffron"))
+        .args([
+            "run",
+            &repo("scenarios/saff_fall.toml"),
+            "--csv",
+            &pipe_name,
+        ])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let (mut text, mut buf) = (Vec::new(), vec![0u8; 1 << 16]);
+    let started = Instant::now();
+    let status = loop {
+        match reader.read(&mut buf) {
+            Ok(n) if n > 0 => text.extend_from_slice(&buf[..n]),
+            _ => match child.try_wait().unwrap() {
+                Some(status) => break status,
+                None if started.elapsed() > Duration::from_secs(120) => {
+                    let _ = child.kill();
+                    panic!("the run did not finish in 120 s");
+                }
+                None => std::thread::sleep(Duration::from_millis(1)),
+            },
+        }
+    };
+    while let Ok(n) = reader.read(&mut buf) {
+        if n == 0 {
+            break;
+        }
+        text.extend_from_slice(&buf[..n]);
+    }
+    assert!(status.success(), "{status:?}");
+    let kind = std::fs::symlink_metadata(&pipe).unwrap().file_type();
+    assert!(kind.is_fifo(), "the pipe was replaced: {kind:?}");
+    let text = String::from_utf8(text).unwrap();
+    assert!(
+        text.starts_with("t,"),
+        "the CSV went through the pipe: {:?}",
+        &text[..text.len().min(80)]
+    );
+    assert!(text.lines().count() > 100, "{} lines", text.lines().count());
+    assert!(!dir.join(".rows.csv.tmp").exists());
+}

@@ -1,4 +1,4 @@
-//! The README's Rust example is `examples/own_loop.rs` (which `cargo test` compiles), line for
+//! The README's Rust example is `examples/standing_loop.rs` (which `cargo test` compiles), line for
 //! line, so the front door shows code that builds.
 
 mod common;
@@ -14,7 +14,7 @@ fn rust_block(readme: &str) -> Option<String> {
 #[test]
 fn the_readme_rust_example_is_the_compiled_example() {
     let readme = std::fs::read_to_string(repo_path("README.md")).unwrap();
-    let example = std::fs::read_to_string(repo_path("examples/own_loop.rs")).unwrap();
+    let example = std::fs::read_to_string(repo_path("examples/standing_loop.rs")).unwrap();
     let block = rust_block(&readme).expect("the README has a Rust example under its heading");
     let code: String = example
         .lines()
@@ -23,6 +23,6 @@ fn the_readme_rust_example_is_the_compiled_example() {
         .collect();
     assert_eq!(
         block, code,
-        "README.md's Rust example and examples/own_loop.rs differ"
+        "README.md's Rust example and examples/standing_loop.rs differ"
     );
 }

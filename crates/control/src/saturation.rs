@@ -31,12 +31,17 @@ pub enum Saturation {
 }
 
 impl Saturation {
-    pub fn parse(name: &str) -> Option<Saturation> {
-        match name {
-            "per-joint" => Some(Saturation::PerJoint),
-            "per-chain" => Some(Saturation::PerChain),
-            _ => None,
-        }
+    pub const ALL: [Saturation; 2] = [Saturation::PerJoint, Saturation::PerChain];
+
+    /// The saturation named `name` ([`Saturation::name`]), or a message that lists the names.
+    pub fn from_name(name: &str) -> Result<Saturation, String> {
+        Self::ALL
+            .into_iter()
+            .find(|s| s.name() == name)
+            .ok_or_else(|| {
+                let names: Vec<&str> = Self::ALL.iter().map(|s| s.name()).collect();
+                format!("saturation = \"{name}\" is not one of {}", names.join(", "))
+            })
     }
 
     pub fn name(self) -> &'static str {

@@ -46,11 +46,7 @@ fn gains(overrides: Option<&Bound<'_, PyDict>>) -> PyResult<WholeBodyGains> {
             let name: String = value
                 .extract()
                 .map_err(|_| value_error("saturation: not a string".to_string()))?;
-            g.saturation = Saturation::parse(&name).ok_or_else(|| {
-                value_error(format!(
-                    "saturation = \"{name}\" is not one of per-joint, per-chain"
-                ))
-            })?;
+            g.saturation = Saturation::from_name(&name).map_err(value_error)?;
             continue;
         }
         let value: f64 = value

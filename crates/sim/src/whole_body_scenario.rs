@@ -478,11 +478,7 @@ fn gains(
         }
     }
     if let Some(name) = table.saturation.as_deref() {
-        g.saturation = Saturation::parse(name).ok_or_else(|| {
-            err(format!(
-                "[controller] saturation = \"{name}\" is not one of per-joint, per-chain"
-            ))
-        })?;
+        g.saturation = Saturation::from_name(name).map_err(|e| err(format!("[controller] {e}")))?;
     }
     if let Some(bound) = table.max_flight_gain {
         if bound.is_nan() || bound < 1.0 {

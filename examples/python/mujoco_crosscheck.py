@@ -3,14 +3,18 @@
 The scenario's robot (a whole-body scenario such as ``scenarios/biped_fall.toml``) is loaded
 into MuJoCo from its URDF (``saffron_mujoco``) with the contact geometry of Saffron's rapier
 backend: a box of the scenario's sole size, 2 cm thick, on each foot (the feet's own
-collision shapes removed), and every other link with mass the capsules rapier fits to it
-(``saffron_mujoco.fitted_capsules``); friction 0.8 on every geom. The ground is a plane at
-z = 0 that stops colliding at the scenario's break time, over a plane at z = -drop.
+collision shapes removed; centred at the scenario's ``sole_offset``), every other link its
+URDF collision geometry (meshes as MuJoCo's convex hulls) or, with mass and none, the capsules
+rapier fits to it (``saffron_mujoco.fitted_capsules``); friction 0.8 on every geom. The ground
+is a plane at z = 0 that stops colliding at the scenario's break time, over a plane at
+z = -drop.
 
-Each 1 ms step, Saffron's ``WholeBodyController`` (built once, at the unperturbed standing
-configuration, like ``saffron robustness``) computes the torques from MuJoCo's state
-converted to Saffron's conventions. Every trial starts from ``saffron.trial_initial_state``
-(the CLI's perturbation for that seed and trial) and is judged by the CLI's criterion.
+Each trial's controller is ``saffron.TrialController``: the one ``saffron robustness`` builds
+for that seed and trial (same gains and references; for ``rcf-switching`` and
+``inverse-dynamics`` the same force-threshold contact detection, fed MuJoCo's normal force on
+each foot). Each 1 ms step it computes the torques from MuJoCo's state converted to Saffron's
+conventions. Every trial starts from the CLI's perturbed state and is judged by the CLI's
+criterion.
 
     python examples/python/mujoco_crosscheck.py scenarios/biped_fall.toml --trials 4
 
@@ -39,8 +43,8 @@ import saffron_mujoco as smj  # noqa: E402
 
 import saffron  # noqa: E402
 
-#: The controllers the Python package builds.
-CONTROLLERS = ["rcf", "joint-impedance", "absolute-com"]
+#: The controllers compared by default: those of ``saffron robustness``.
+CONTROLLERS = ["rcf", "rcf-switching", "inverse-dynamics", "joint-impedance"]
 SOLE_THICKNESS = 0.02
 FRICTION = 0.8
 CRITERION = (
@@ -59,7 +63,6 @@ class Scenario:
     dt: float
     breaks_at: float
     friction: float
-    gains: Dict[str, object]
 
     @staticmethod
     def load(path: Path) -> "Scenario":
@@ -68,7 +71,6 @@ class Scenario:
         ground = table.get("ground")
         if not ground:
             raise SystemExit(f"{path}: robustness needs a [ground] that breaks away")
-        gains = {k: v if isinstance(v, str) else float(v) for k, v in table.get("controller", {}).items() if k != "kind"}
         return Scenario(
             path=Path(path),
             urdf=(Path(path).parent / table["model"]).resolve(),
@@ -78,7 +80,6 @@ class Scenario:
             dt=float(table.get("dt", 0.001)),
             breaks_at=float(ground["breaks_at"]),
             friction=float(robot.get("friction", FRICTION)),
-            gains=gains,
         )
 
 
@@ -95,8 +96,8 @@ def effort_limits(urdf: Path) -> Dict[str, float]:
 class MujocoWorld:
     """The scenario's robot, soles and breaking ground in MuJoCo."""
 
-    def __init__(self, sc: Scenario, model: saffron.Model, drop: float,
-                 timeconst: Optional[float] = None) -> None:
+    def __init__(self, sc: Scenario, model: saffron.Model, contact_frames: List[str],
+                 drop: float, timeconst: Optional[float] = None) -> None:
         spec = smj.urdf_spec(sc.urdf, fuse_static=True)
         spec.option.timestep = sc.dt
         spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
@@ -110,9 +111,9 @@ class MujocoWorld:
         for body in spec.bodies:
             for g in body.geoms:  # the URDF's collision shapes touch the ground only
                 g.contype, g.conaffinity, g.friction = 1, 0, geom["friction"]
-        foot_bodies = [model.frames[model.frame_id(f)].body for f in sc.feet]
+        foot_bodies = [model.frames[model.frame_id(f)].body for f in contact_frames]
         self.foot_mj_bodies = []
-        for f, body in zip(sc.feet, foot_bodies):
+        for f, body in zip(contact_frames, foot_bodies):
             b = mj_body[body]
             for g in b.geoms:  # the feet touch through their sole boxes only, as in rapier
                 g.contype, g.conaffinity = 0, 0
@@ -254,25 +255,13 @@ def run_trial(
     rows_out: Optional[list] = None,
     timeconst: Optional[float] = None,
 ) -> Outcome:
-    model = saffron.Model.from_urdf(str(sc.urdf), root="free-flyer")
+    ctrl = saffron.TrialController(str(sc.path), controller, seed=seed, trial=trial, push=push)
+    model = ctrl.model
     d = model.data()
-    state = saffron.trial_initial_state(str(sc.path), seed=seed, trial=trial, push=push)
-    q_nom, q, v = state["q_nominal"], state["q"], state["v"]
-    ctrl = saffron.WholeBodyController(
-        model, feet=sc.feet, sole=sc.sole, kind=controller, q=q_nom, friction=sc.friction,
-        dt=sc.dt, **sc.gains
-    )
-    feet = [model.frame_id(f) for f in sc.feet]
-    if controller == "absolute-com":
-        # As the CLI: absolute references follow the stance foot's horizontal displacement.
-        _, p_nom = saffron.frame_placement(model, d, q_nom, feet[0])
-        _, p = saffron.frame_placement(model, d, q, feet[0])
-        delta = p - p_nom
-        delta[2] = 0.0
-        ctrl.set_reference("com", ctrl.initial_value("com") + delta)
-        for i in range(len(feet)):
-            ctrl.set_reference("foot_position", ctrl.initial_value("foot_position", foot=i) + delta, foot=i)
-    world = MujocoWorld(sc, model, drop, timeconst)
+    q, v = ctrl.q, ctrl.v
+    contact_frames = ctrl.contact_frames
+    feet = [model.frame_id(f) for f in contact_frames]
+    world = MujocoWorld(sc, model, contact_frames, drop, timeconst)
     world.map.set_mujoco_state(world.data, q, v)
     mujoco.mj_forward(world.mj, world.data)
     actuated = ctrl.actuated_dofs
@@ -295,7 +284,7 @@ def run_trial(
         forces = world.contacts()
         foot_forces = [forces.get(b, 0.0) for b in world.foot_ids]
         try:
-            tau = ctrl.compute(q, v)
+            tau = ctrl.compute(t, q, v, foot_forces)
         except ValueError as e:
             error = str(e)
             break

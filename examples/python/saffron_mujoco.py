@@ -47,6 +47,11 @@ def urdf_spec(urdf: Path, fuse_static: bool = False) -> mujoco.MjSpec:
     ``fuse_static``: merge links on fixed joints into their parents, as Saffron's model does
     (for simulation; the mass matrix is the same either way)."""
     text = Path(urdf).read_text()
+    text = re.sub(
+        r'(<mesh\b[^>]*\bfilename=")([^"]+)(")',
+        lambda m: m.group(1) + resolve_mesh(m.group(2), Path(urdf).parent) + m.group(3),
+        text,
+    )
     compiler = COMPILER.format(fuse="true" if fuse_static else "false")
     text, n = re.subn(r"(<robot\b[^>]*>)", lambda m: m.group(1) + compiler, text, count=1)
     if n != 1:
@@ -56,6 +61,24 @@ def urdf_spec(urdf: Path, fuse_static: bool = False) -> mujoco.MjSpec:
     root = spec.worldbody.first_body()
     root.add_freejoint(name="root")
     return spec
+
+
+def resolve_mesh(filename: str, urdf_dir: Path) -> str:
+    """The file a URDF mesh ``filename`` names, as Saffron's rapier backend finds it
+    (``saffron_sim::rapier::resolve_mesh_path``, without a package path): for
+    ``package://pkg/rest``, ``rest`` and each of its tails relative to the URDF's directory and
+    to its parent; a ``file://`` or plain path as given (relative to the URDF's directory).
+    Unresolved names are returned as written (MuJoCo then names the missing file)."""
+    if filename.startswith("package://"):
+        rest = Path(filename[len("package://"):]).parts[1:]
+        for base in (urdf_dir, urdf_dir.parent):
+            for k in range(len(rest)):
+                candidate = base.joinpath(*rest[k:])
+                if candidate.is_file():
+                    return str(candidate.resolve())
+        return filename
+    path = Path(filename[len("file://"):] if filename.startswith("file://") else filename)
+    return str(path if path.is_absolute() else (urdf_dir / path).resolve())
 
 
 def quat_xyzw_to_matrix(quat: Sequence[float]) -> np.ndarray:

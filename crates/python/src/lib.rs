@@ -1,6 +1,6 @@
 //! Python bindings of Saffron (`import saffron`): the model and its algorithms with NumPy
 //! arrays in and out, the whole-body controller for a user's own loop, the rapier simulator,
-//! scenario runs and robustness trials.
+//! scenario runs, robustness trials and a trial's controller for another simulator.
 //!
 //! Conventions are the Rust library's: SI units, z up, `q = [x, y, z, qx, qy, qz, qw, joints]`
 //! for a free-flyer, Jacobians 6×nv with linear rows first in world-aligned axes at the frame
@@ -16,6 +16,7 @@ mod control;
 mod errors;
 mod model;
 mod sim;
+mod trial;
 
 use pyo3::prelude::*;
 
@@ -25,5 +26,6 @@ fn _saffron(m: &Bound<'_, PyModule>) -> PyResult<()> {
     model::register(m)?;
     control::register(m)?;
     sim::register(m)?;
+    trial::register(m)?;
     Ok(())
 }

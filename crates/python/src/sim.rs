@@ -4,13 +4,13 @@
 use crate::arrays::{vector, vector_out};
 use crate::errors::{guard, require_file, value_error};
 use crate::model::PyModel;
+use crate::trial::controller_kind;
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use saffron_control::task_force::actuated_dofs;
 use saffron_multibody::Model;
-use saffron_sim::loop_controller::ControllerKind;
 use saffron_sim::rapier::{link_shapes_from_urdf, LinkShapeOptions, RapierSim};
 use saffron_sim::robustness::{perturbation, Trials, CRITERION};
 use saffron_sim::saff_run::run_saff;
@@ -324,13 +324,7 @@ fn robustness_trial<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     require_file(&scenario)?;
     let name = scenario.display().to_string();
-    let kind = ControllerKind::parse(controller).ok_or_else(|| {
-        let all: Vec<&str> = ControllerKind::ALL.iter().map(|k| k.name()).collect();
-        value_error(format!(
-            "controller: \"{controller}\" is not one of {}",
-            all.join(", ")
-        ))
-    })?;
+    let kind = controller_kind(controller)?;
     if !drop.is_finite() || drop < 0.0 {
         return Err(value_error(format!("drop: {drop} is not a height ≥ 0")));
     }

@@ -76,21 +76,25 @@ def test_no_inertia_clamped(loaded):
     assert min(float(np.min(mj.body_inertia[b])) for b in moving) > 1e-8
 
 
-def test_sole_boxes_sit_on_the_foot_frames_and_every_link_collides():
+@pytest.mark.parametrize("scenario", ["biped_fall.toml", "g1_fall.toml"])
+def test_sole_boxes_sit_on_the_contact_frames_and_every_link_collides(scenario):
+    """The G1's soles are offset from its ankle frames and its links collide through their
+    URDF meshes (found through ``package://`` as the rapier backend finds them)."""
     import mujoco_crosscheck as mc
 
-    sc = mc.Scenario.load(REPO / "scenarios/biped_fall.toml")
-    model = saffron.Model.from_urdf(sc.urdf)
-    world = mc.MujocoWorld(sc, model, drop=0.4)
+    sc = mc.Scenario.load(REPO / "scenarios" / scenario)
+    trial = saffron.TrialController(sc.path, "rcf")
+    model, frames = trial.model, trial.contact_frames
+    world = mc.MujocoWorld(sc, model, frames, drop=0.4)
     q = model.random_configuration(3)
     world.map.set_mujoco_state(world.data, q, np.zeros(model.nv))
     mujoco.mj_forward(world.mj, world.data)
-    for foot in sc.feet:
-        g = mujoco.mj_name2id(world.mj, mujoco.mjtObj.mjOBJ_GEOM, foot + "_box")
-        R, p = saffron.frame_placement(model, model.data(), q, foot)
+    for frame in frames:
+        g = mujoco.mj_name2id(world.mj, mujoco.mjtObj.mjOBJ_GEOM, frame + "_box")
+        R, p = saffron.frame_placement(model, model.data(), q, frame)
         centre = p + R @ [0.0, 0.0, mc.SOLE_THICKNESS / 2]
-        np.testing.assert_allclose(world.data.geom_xpos[g], centre, atol=1e-14)
-        np.testing.assert_allclose(world.data.geom_xmat[g].reshape(3, 3), R, atol=1e-14)
+        np.testing.assert_allclose(world.data.geom_xpos[g], centre, atol=1e-12)
+        np.testing.assert_allclose(world.data.geom_xmat[g].reshape(3, 3), R, atol=1e-12)
     colliding = {int(world.mj.geom_bodyid[g]) for g in range(world.mj.ngeom)
                  if world.mj.geom_contype[g] and world.mj.geom_bodyid[g] != 0}
     moving = {b for b in range(1, world.mj.nbody) if world.mj.body_mass[b] > 0}

@@ -25,6 +25,7 @@ __all__ = [
     "Joint",
     "Model",
     "Simulator",
+    "TrialController",
     "WholeBodyController",
     "__version__",
     "aba",
@@ -231,6 +232,53 @@ class WholeBodyController:
     @property
     def loop_design(self) -> Dict[str, float]:
         """Sampling caps and the sampled loop's spectral radii (flight, stance)."""
+
+@final
+class TrialController:
+    """The controller of one ``saffron robustness`` trial, built as the CLI builds it (same
+    gains, references and, for ``rcf-switching`` and ``inverse-dynamics``, the same
+    force-threshold contact detection), with the trial's model and initial state: for running
+    the trial in another simulator."""
+
+    def __new__(
+        cls,
+        scenario: _Path,
+        controller: str = "rcf",
+        seed: int = 2026,
+        trial: int = 0,
+        push: float = 0.1,
+    ) -> TrialController:
+        """Trial ``trial``'s controller (``--seed``, ``--push``) of kind ``controller`` (a
+        ``saffron robustness --controllers`` name). Releases the GIL while the gains are
+        designed."""
+    def compute(
+        self, t: float, q: _ArrayLike, v: _ArrayLike, foot_forces: Sequence[float]
+    ) -> _Vector:
+        """One cycle at the scenario's time ``t`` and state ``(q, v)``, with the ground's normal
+        force on each foot (N, in ``contact_frames`` order): the actuated joint torques, one
+        per entry of ``actuated_dofs``."""
+    @property
+    def model(self) -> Model:
+        """The trial's model (with a frame at each sole centre when the scenario has a
+        ``sole_offset``)."""
+    @property
+    def contact_frames(self) -> List[str]:
+        """The controller's contact frames, one per foot, the stance foot first."""
+    @property
+    def q_nominal(self) -> _Vector:
+        """The unperturbed standing configuration the references come from."""
+    @property
+    def q(self) -> _Vector:
+        """The trial's perturbed initial configuration."""
+    @property
+    def v(self) -> _Vector:
+        """The trial's initial velocity (the push)."""
+    @property
+    def actuated_dofs(self) -> List[int]:
+        """The DoFs (indices into ``v``) the torques drive, in their order."""
+    @property
+    def kind(self) -> str:
+        """The controller kind."""
 
 @final
 class Simulator:

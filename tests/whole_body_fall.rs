@@ -7,7 +7,6 @@ mod common;
 
 use common::repo_path;
 use saffron::control::whole_body::WholeBodyKind;
-use saffron::control::Saturation;
 use saffron::sim::loop_controller::ControllerKind;
 use saffron::sim::robustness::{outcome, Trials, DEFAULT_PUSH};
 use saffron::sim::whole_body_run::{run_whole_body, WholeBodyRun};
@@ -184,25 +183,27 @@ fn a_real_robot_unitree_g1_lands_and_stands_again() {
     assert!(tilt < 10.0, "trunk tilt after landing {tilt}°");
 }
 
-/// From 0.8 m the G1 lands at 4 m/s with its torques at their limits (ankles 50 N·m, waist
-/// 35 N·m). With the feedback of each limb scaled as one (`saturation = "per-chain"`, the
-/// scenario's) it stands again (the robustness benchmark's criterion, 6 s); with each joint
-/// clipped on its own (the ankles cut to their limit while the knees and hips keep their share)
-/// it falls over.
+/// From 1.2 m the G1 lands at 4.9 m/s with its torques at their limits. With the scenario's
+/// posture springs (50 N·m/rad per joint) it stands again (the robustness benchmark's
+/// criterion, 6 s). With the library's default 200 N·m/rad, which in this crouch make the CoM's
+/// height 31 times stiffer than the CoM task asks (`tools/posture_com_stiffness.py`), the
+/// compressed legs push the robot back off the ground and it falls over.
 #[test]
-fn the_g1_lands_from_0_8_m_and_stands_again_when_each_limb_saturates_as_one() {
-    let stands_again = |saturation: Saturation| {
+fn the_g1_lands_from_1_2_m_unless_its_posture_springs_throw_it_back_up() {
+    let stands_again = |posture_stiffness: Option<f64>| {
         let mut scenario = WholeBodyScenario::load(&repo_path("scenarios/g1_fall.toml")).unwrap();
-        scenario.gains.saturation = saturation;
-        scenario.ground.as_mut().unwrap().1 = 0.8;
+        if let Some(k) = posture_stiffness {
+            scenario.gains.posture_stiffness = k;
+        }
+        scenario.ground.as_mut().unwrap().1 = 1.2;
         scenario.duration = 6.0;
         let run = run_whole_body(&scenario).unwrap();
         assert!(run.landing.is_some());
         // The weight only scales the peak force, which is not judged here.
-        let judged = outcome(&run, 1.0, 0.8, scenario.dt);
+        let judged = outcome(&run, 1.0, 1.2, scenario.dt);
         eprintln!(
-            "G1 0.8 m, {}: landing {:?}, last second: tilt ≤ {:.2}°, |v_com| ≤ {:.4} m/s, stands again: {}",
-            saturation.name(),
+            "G1 1.2 m, posture stiffness {}: landing {:?}, last second: tilt ≤ {:.2}°, |v_com| ≤ {:.4} m/s, stands again: {}",
+            scenario.gains.posture_stiffness,
             run.landing,
             judged.tilt_deg,
             judged.com_speed,
@@ -210,8 +211,8 @@ fn the_g1_lands_from_0_8_m_and_stands_again_when_each_limb_saturates_as_one() {
         );
         judged.stands_again
     };
-    assert!(stands_again(Saturation::PerChain));
-    assert!(!stands_again(Saturation::PerJoint));
+    assert!(stands_again(None));
+    assert!(!stands_again(Some(200.0)));
 }
 
 /// The scenario's `substeps` reaches rapier: the first 0.3 s of standing with one substep and

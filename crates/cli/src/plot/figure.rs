@@ -42,6 +42,19 @@ pub(super) struct Series {
     pub(super) points: Vec<(f64, f64)>,
 }
 
+impl Series {
+    /// A solid line 2 px wide.
+    pub(super) fn line(label: &'static str, color: RGBColor, points: Vec<(f64, f64)>) -> Self {
+        Self {
+            label,
+            color,
+            width: 2,
+            dashed: false,
+            points,
+        }
+    }
+}
+
 pub(super) struct Panel {
     pub(super) title: String,
     pub(super) y_desc: &'static str,
@@ -146,7 +159,20 @@ fn decimate(seg: &[(f64, f64)], (t0, t1): (f64, f64)) -> Vec<(f64, f64)> {
     out
 }
 
-pub(super) fn draw(
+/// Writes the figure of `panels` over `frame` as an SVG file at `path`, with `title` and, for a
+/// run stopped by an error, `stopped: <error>` under it.
+pub(super) fn write(
+    panels: &[Panel],
+    frame: &Frame,
+    title: &str,
+    error: Option<&str>,
+    path: &Path,
+) -> Result<(), String> {
+    draw(panels, frame, title, error, path)
+        .map_err(|e| format!("cannot write the plot {}: {e}", path.display()))
+}
+
+fn draw(
     panels: &[Panel],
     frame: &Frame,
     title: &str,

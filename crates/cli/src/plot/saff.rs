@@ -4,7 +4,7 @@
 
 use super::axis::pad_range;
 use super::figure::{
-    airborne_intervals, draw, usable, Event, Frame, Panel, Series, BLUE, GREEN, GROUND, ORANGE,
+    airborne_intervals, usable, write, Event, Frame, Panel, Series, BLUE, GREEN, GROUND, ORANGE,
     PURPLE, RED_,
 };
 use plotters::style::colors::BLACK;
@@ -36,8 +36,7 @@ pub fn plot_saff(run: &SaffRun, title: &str, path: &Path) -> Result<(), String> 
     }
     let frame = frame(run, &rows);
     let panels = panels(run, &rows, frame.t);
-    draw(&panels, &frame, title, run.error.as_deref(), path)
-        .map_err(|e| format!("cannot write the plot {}: {e}", path.display()))
+    write(&panels, &frame, title, run.error.as_deref(), path)
 }
 
 fn frame(run: &SaffRun, rows: &[&SaffRow]) -> Frame {
@@ -98,13 +97,7 @@ fn ground_line(run: &SaffRun, rows: &[&SaffRow], (t0, t1): (f64, f64)) -> Vec<(f
 
 fn panels(run: &SaffRun, rows: &[&SaffRow], t: (f64, f64)) -> Vec<Panel> {
     let col = |f: fn(&SaffRow) -> f64| rows.iter().map(|r| (r.t, f(r))).collect::<Vec<_>>();
-    let line = |label, color, points| Series {
-        label,
-        color,
-        width: 2,
-        dashed: false,
-        points,
-    };
+    let line = Series::line;
     vec![
         Panel {
             title: PANEL_TITLES[0].into(),

@@ -3,7 +3,7 @@
 
 use super::axis::pad_range;
 use super::figure::{
-    airborne_intervals, draw, Event, Frame, Panel, Series, BLUE, GREEN, GROUND, ORANGE, PURPLE,
+    airborne_intervals, write, Event, Frame, Panel, Series, BLUE, GREEN, GROUND, ORANGE, PURPLE,
     RED_,
 };
 use saffron_sim::whole_body_run::{WholeBodyRow, WholeBodyRun};
@@ -42,13 +42,7 @@ pub fn plot_whole_body(run: &WholeBodyRun, title: &str, path: &Path) -> Result<(
         airborne,
     };
     let col = |f: &dyn Fn(&WholeBodyRow) -> f64| rows.iter().map(|r| (r.t, f(r))).collect();
-    let line = |label, color, points| Series {
-        label,
-        color,
-        width: 2,
-        dashed: false,
-        points,
-    };
+    let line = Series::line;
     let panel = |title: &str, y_desc, series| Panel {
         title: title.into(),
         y_desc,
@@ -89,6 +83,5 @@ pub fn plot_whole_body(run: &WholeBodyRun, title: &str, path: &Path) -> Result<(
             vec![line("", GROUND, col(&|r| r.feet_in_contact as f64))],
         ),
     ];
-    draw(&panels, &frame, title, run.error.as_deref(), path)
-        .map_err(|e| format!("cannot write the plot {}: {e}", path.display()))
+    write(&panels, &frame, title, run.error.as_deref(), path)
 }

@@ -305,11 +305,26 @@ struct Ctx<'a, 'b> {
     top: bool,
 }
 
-impl Ctx<'_, '_> {
+/// The chart of one panel: time along x, the panel's values along y.
+type Chart<'a, 'b> = ChartContext<'a, SVGBackend<'b>, Cartesian2d<Axis, Axis>>;
+
+impl<'a, 'b> Ctx<'a, 'b> {
+    /// Draws the panel over the value axis `y`: the grid, the airborne shading, the lines, the
+    /// event markers, the legend and a box around the plotting area, in this order.
     fn draw(&self, y: Axis) -> Result<(), String> {
-        let (y0, y1) = (y.lo, y.hi);
+        let y_range = (y.lo, y.hi);
         let legend_at = legend_position(self.lines, &Axis::linear(self.frame.t, 16), &y);
-        let mut chart = ChartBuilder::on(self.area)
+        let mut chart = self.chart(y)?;
+        self.draw_mesh(&mut chart)?;
+        let airborne_label = self.draw_airborne(&mut chart, y_range)?;
+        self.draw_lines(&mut chart)?;
+        self.draw_markers(&mut chart, y_range)?;
+        self.draw_legend(&mut chart, legend_at, airborne_label)?;
+        self.draw_box(&chart)
+    }
+
+    fn chart(&self, y: Axis) -> Result<Chart<'a, 'b>, String> {
+        ChartBuilder::on(self.area)
             .caption(&self.title, (FONT, 21))
             .margin_top(if self.top { 2 } else { 8 })
             .margin_right(RIGHT_MARGIN)
@@ -317,8 +332,11 @@ impl Ctx<'_, '_> {
             .x_label_area_size(if self.bottom { X_LABEL_AREA } else { 0 })
             .y_label_area_size(Y_LABEL_AREA)
             .build_cartesian_2d(Axis::linear(self.frame.t, 16), y)
-            .map_err(text)?;
+            .map_err(text)
+    }
 
+    /// The grid, the axes, their tick labels and descriptions (time only under the bottom panel).
+    fn draw_mesh(&self, chart: &mut Chart<'a, 'b>) -> Result<(), String> {
         let mut mesh = chart.configure_mesh();
         mesh.x_labels(16)
             .y_labels(6)
@@ -333,8 +351,16 @@ impl Ctx<'_, '_> {
         if self.bottom {
             mesh.x_desc("time t [s]");
         }
-        mesh.draw().map_err(text)?;
+        mesh.draw().map_err(text)
+    }
 
+    /// Shades the airborne intervals over `(y0, y1)`; on the top panel, with a legend entry.
+    /// Returns whether it added the legend entry.
+    fn draw_airborne(
+        &self,
+        chart: &mut Chart<'a, 'b>,
+        (y0, y1): (f64, f64),
+    ) -> Result<bool, String> {
         let airborne_label = self.top && !self.frame.airborne.is_empty();
         let shading = self
             .frame
@@ -347,7 +373,11 @@ impl Ctx<'_, '_> {
                 .label("foot airborne")
                 .legend(|(x, y)| Rectangle::new([(x, y - 6), (x + 22, y + 6)], AIRBORNE.filled()));
         }
+        Ok(airborne_label)
+    }
 
+    /// Each series' segments (a lone point as a dot), and its legend entry if it has a label.
+    fn draw_lines(&self, chart: &mut Chart<'a, 'b>) -> Result<(), String> {
         for (series, segs) in self.panel.series.iter().zip(self.lines) {
             let style = series.color.stroke_width(series.width);
             if !series.label.is_empty() {
@@ -383,9 +413,13 @@ impl Ctx<'_, '_> {
                 }
             }
         }
+        Ok(())
+    }
 
-        // Markers: dashed vertical lines, labelled inside the top of the plot (on a faint
-        // backdrop), in a second row where a label would run into the previous one, else not.
+    /// The events as dashed vertical lines over `(y0, y1)`, labelled inside the top of the plot
+    /// (on a faint backdrop), in a second row where a label would run into the previous one,
+    /// else not.
+    fn draw_markers(&self, chart: &mut Chart<'a, 'b>, (y0, y1): (f64, f64)) -> Result<(), String> {
         let marker = EVENT.stroke_width(1);
         for event in &self.frame.events {
             chart
@@ -422,7 +456,16 @@ impl Ctx<'_, '_> {
                 free_from[row] = x + width + 8;
             }
         }
+        Ok(())
+    }
 
+    /// The legend at `at`, if it has more than one entry.
+    fn draw_legend(
+        &self,
+        chart: &mut Chart<'a, 'b>,
+        at: SeriesLabelPosition,
+        airborne_label: bool,
+    ) -> Result<(), String> {
         let labels = self
             .panel
             .series
@@ -433,7 +476,7 @@ impl Ctx<'_, '_> {
         if labels > 1 {
             chart
                 .configure_series_labels()
-                .position(legend_at)
+                .position(at)
                 .margin(8)
                 .legend_area_size(28)
                 .label_font((FONT, 16))
@@ -442,8 +485,12 @@ impl Ctx<'_, '_> {
                 .draw()
                 .map_err(text)?;
         }
+        Ok(())
+    }
 
-        // Box the plotting area.
+    /// A box around the plotting area.
+    fn draw_box(&self, chart: &Chart<'a, 'b>) -> Result<(), String> {
+        let base = self.area.get_base_pixel();
         let (xr, yr) = chart.plotting_area().get_pixel_range();
         let frame_box = Rectangle::new(
             [

@@ -17,10 +17,17 @@ pub fn plot_whole_body(run: &WholeBodyRun, title: &str, path: &Path) -> Result<(
     let (Some(first), Some(last)) = (rows.first(), rows.last()) else {
         return Err("nothing to plot: the run has no rows".to_string());
     };
-    let t = if last.t > first.t {
-        (first.t, last.t)
+    let frame = frame(run, &rows, (first.t, last.t));
+    write(&panels(&rows), &frame, title, run.error.as_deref(), path)
+}
+
+/// The time range from `first` to `last` (padded if they are equal), the ground break and
+/// landing markers, and the intervals with no foot in contact.
+fn frame(run: &WholeBodyRun, rows: &[&WholeBodyRow], (first, last): (f64, f64)) -> Frame {
+    let t = if last > first {
+        (first, last)
     } else {
-        pad_range(first.t, last.t, 0.05)
+        pad_range(first, last, 0.05)
     };
     let mut events = Vec::new();
     if let Some(tb) = run.break_time.filter(|x| *x >= t.0 && *x <= t.1) {
@@ -36,11 +43,14 @@ pub fn plot_whole_body(run: &WholeBodyRun, title: &str, path: &Path) -> Result<(
         });
     }
     let airborne = airborne_intervals(rows.iter().map(|r| (r.t, r.feet_in_contact == 0)), t.1);
-    let frame = Frame {
+    Frame {
         t,
         events,
         airborne,
-    };
+    }
+}
+
+fn panels(rows: &[&WholeBodyRow]) -> Vec<Panel> {
     let col = |f: &dyn Fn(&WholeBodyRow) -> f64| rows.iter().map(|r| (r.t, f(r))).collect();
     let line = Series::line;
     let panel = |title: &str, y_desc, series| Panel {
@@ -49,7 +59,7 @@ pub fn plot_whole_body(run: &WholeBodyRun, title: &str, path: &Path) -> Result<(
         series,
         log_if_positive: false,
     };
-    let panels = vec![
+    vec![
         panel(
             "Centre of mass",
             "[m]",
@@ -82,6 +92,5 @@ pub fn plot_whole_body(run: &WholeBodyRun, title: &str, path: &Path) -> Result<(
             "[-]",
             vec![line("", GROUND, col(&|r| r.feet_in_contact as f64))],
         ),
-    ];
-    write(&panels, &frame, title, run.error.as_deref(), path)
+    ]
 }

@@ -159,6 +159,9 @@ fn decimate(seg: &[(f64, f64)], (t0, t1): (f64, f64)) -> Vec<(f64, f64)> {
     out
 }
 
+/// The drawing area of the whole figure or of one panel.
+type Area<'b> = DrawingArea<SVGBackend<'b>, Shift>;
+
 /// Writes the figure of `panels` over `frame` as an SVG file at `path`, with `title` and, for a
 /// run stopped by an error, `stopped: <error>` under it.
 pub(super) fn write(
@@ -168,19 +171,29 @@ pub(super) fn write(
     error: Option<&str>,
     path: &Path,
 ) -> Result<(), String> {
-    draw(panels, frame, title, error, path)
+    let root = SVGBackend::new(path, (WIDTH, HEIGHT)).into_drawing_area();
+    draw(&root, panels, frame, title, error)
         .map_err(|e| format!("cannot write the plot {}: {e}", path.display()))
 }
 
+/// Draws the header, then the panels under it, and finishes the file.
 fn draw(
+    root: &Area<'_>,
     panels: &[Panel],
     frame: &Frame,
     title: &str,
     error: Option<&str>,
-    path: &Path,
 ) -> Result<(), String> {
-    let root = SVGBackend::new(path, (WIDTH, HEIGHT)).into_drawing_area();
     root.fill(&WHITE).map_err(text)?;
+    let header = draw_header(root, title, error)?;
+    let (_, body) = root.split_vertically(header);
+    draw_panels(&body, HEIGHT - header, panels, frame)?;
+    root.present().map_err(text)
+}
+
+/// The title and, under it, the first line of the error that stopped the run (cut at 120
+/// characters); returns the height they take.
+fn draw_header(root: &Area<'_>, title: &str, error: Option<&str>) -> Result<u32, String> {
     let header: u32 = if error.is_some() { 74 } else { 48 };
     let centre_top = Pos::new(HPos::Center, VPos::Top);
     root.draw(&Text::new(
@@ -205,15 +218,25 @@ fn draw(
         ))
         .map_err(text)?;
     }
-    let (_, body) = root.split_vertically(header);
+    Ok(header)
+}
+
+/// The panels stacked in `body` (`height` px high) in equal parts, leaving room for the time
+/// axis labels under the last one.
+fn draw_panels(
+    body: &Area<'_>,
+    height: u32,
+    panels: &[Panel],
+    frame: &Frame,
+) -> Result<(), String> {
     let n = panels.len() as u32;
-    let panel_height = (HEIGHT - header - X_LABEL_AREA) / n;
+    let panel_height = (height - X_LABEL_AREA) / n;
     let breaks: Vec<i32> = (1..n).map(|i| (i * panel_height) as i32).collect();
     let areas = body.split_by_breakpoints([] as [i32; 0], breaks);
     for (i, (panel, area)) in panels.iter().zip(&areas).enumerate() {
         draw_panel(area, panel, frame, i + 1 == panels.len(), i == 0)?;
     }
-    root.present().map_err(text)
+    Ok(())
 }
 
 fn text(e: impl std::fmt::Display) -> String {
@@ -221,7 +244,7 @@ fn text(e: impl std::fmt::Display) -> String {
 }
 
 fn draw_panel(
-    area: &DrawingArea<SVGBackend<'_>, Shift>,
+    area: &Area<'_>,
     panel: &Panel,
     frame: &Frame,
     bottom: bool,
@@ -296,7 +319,7 @@ fn legend_position(lines: &[Vec<Vec<(f64, f64)>>], t: &Axis, y: &Axis) -> Series
 }
 
 struct Ctx<'a, 'b> {
-    area: &'a DrawingArea<SVGBackend<'b>, Shift>,
+    area: &'a Area<'b>,
     panel: &'a Panel,
     frame: &'a Frame,
     lines: &'a [Vec<Vec<(f64, f64)>>],

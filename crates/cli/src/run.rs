@@ -225,7 +225,7 @@ fn run_whole_body_scenario(args: &RunArgs, interrupt: &Interrupt) -> Result<Stri
         WholeBodyScenario::load(&args.scenario).map_err(|e| CliError::Input(e.to_string()))?;
     args.check_outputs(Some(&scenario.model))?;
     let name = args.scenario.display().to_string();
-    let input = |e: saffron_sim::saff_run::RunError| CliError::Input(format!("{name}: {e}"));
+    let input = |e: saffron_sim::run_error::RunError| CliError::Input(format!("{name}: {e}"));
     let title = format!("{name} — {}", scenario.controller.name());
     let mut stream = RowStream {
         csv: CsvStream::new(args.csv.as_deref(), CSV_HEADER).map_err(CliError::Failed)?,

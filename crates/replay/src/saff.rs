@@ -4,7 +4,8 @@ use crate::recording::{
     pack_poses, round, Body, BodyShape, Configuration, Geometry, GroundInfo, Recording, Series,
     FORMAT, VERSION,
 };
-use saffron_sim::saff_run::{scenario_model, RunError, SaffRun};
+use saffron_sim::run_error::RunError;
+use saffron_sim::saff_run::{scenario_model, SaffRun};
 use saffron_sim::scenario::SaffScenario;
 
 /// Edge of the trunk's box, m (centred on the trunk's point mass).

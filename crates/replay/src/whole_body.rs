@@ -9,7 +9,7 @@ use nalgebra::{DVector, Vector3};
 use rapier3d_f64::parry::transformation::try_convex_hull;
 use saffron_multibody::{self as mb, Data, JointKind, Model};
 use saffron_sim::rapier::{visual_shapes_from_urdf, LinkShapeOptions, Shape};
-use saffron_sim::saff_run::RunError;
+use saffron_sim::run_error::RunError;
 use saffron_sim::whole_body_run::{
     run_whole_body_observed, setup, RunObserver, Setup, StepView, Unobserved, WholeBodyRow,
     WholeBodyRun,

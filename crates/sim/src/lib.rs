@@ -13,6 +13,7 @@
 pub mod loop_controller;
 pub mod rapier;
 pub mod robustness;
+pub mod run_error;
 pub mod saff;
 pub mod saff_run;
 pub mod scenario;

@@ -4,7 +4,7 @@
 //! and the Python package run one at a time with the same code.
 
 use crate::loop_controller::ControllerKind;
-use crate::saff_run::RunError;
+use crate::run_error::RunError;
 use crate::whole_body_run::{
     run_whole_body, run_whole_body_observed, setup, StopWhen, WholeBodyRow, WholeBodyRun,
 };

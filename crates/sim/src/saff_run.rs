@@ -1,8 +1,9 @@
 //! Running a SAFF scenario: the chosen controller of the paper in the loop of the exact
 //! simulator, one row per step from t = 0.
 
-use crate::rapier::{ContactShape, GroundSpec, RapierError, RapierOptions, RapierSim};
-use crate::saff::{ExactSaffSim, Ground, SaffParams, SaffState, SimError, StepRecord};
+use crate::rapier::{ContactShape, GroundSpec, RapierOptions, RapierSim};
+use crate::run_error::{ControllerError, RunError, ScenarioModelError};
+use crate::saff::{ExactSaffSim, Ground, SaffParams, SaffState, StepRecord};
 use crate::scenario::{ModelSource, Reference, SaffScenario, Simulator};
 use nalgebra::Vector3;
 use saffron_control::saff::{SaffController, SaffControllerKind, SaffGains};
@@ -11,29 +12,10 @@ use saffron_multibody::{load_urdf, load_urdf_str, Data, LoadOptions, Model, Root
 use std::cell::RefCell;
 use std::io::Write;
 use std::path::Path;
-use thiserror::Error;
 
 /// The CSV header of a SAFF run.
 pub const CSV_HEADER: &str =
     "t,z_trunk,z_foot,z_com,z_r,z_r_ref,vz_trunk,vz_foot,tau,w_foot,contact,lyapunov";
-
-#[derive(Debug, Error)]
-pub enum RunError {
-    #[error("model: {0}")]
-    Model(String),
-    #[error("controller: {0}")]
-    Controller(String),
-    #[error("simulation stopped: {0}")]
-    Simulation(#[from] SimError),
-    #[error("rapier: {0}")]
-    Rapier(#[from] RapierError),
-    #[error("dt = {dt} is too long for this model and these gains: the sampled closed loop is unstable (spectral radius {radius:.3} {plant}); shorten dt or lower the [controller] gains")]
-    PeriodTooLong {
-        dt: f64,
-        radius: f64,
-        plant: &'static str,
-    },
-}
 
 /// One row of the CSV: the state at time `t`, what the controller commands there, the contact
 /// force and the controller's own task Lyapunov function (eq. 14).
@@ -142,16 +124,16 @@ pub fn scenario_model(scenario: &SaffScenario) -> Result<(Model, SaffParams), Ru
         }
         ModelSource::Urdf(path) => load_urdf(path, Root::Fixed),
     }
-    .map_err(|e| RunError::Model(e.to_string()))?;
+    .map_err(ScenarioModelError::from)?;
     let vertical_prismatic = |j: &saffron_multibody::Joint| matches!(j.kind, saffron_multibody::JointKind::Prismatic { axis } if (axis.into_inner() - nalgebra::Vector3::z()).norm() < 1e-12);
     if model.nv != 2
         || !model.joints.iter().all(vertical_prismatic)
         || model.frame_id("foot").is_none()
     {
-        return Err(RunError::Model(format!(
-            "'{}' is not a SAFF model: it needs two vertical prismatic joints (trunk on the world, foot on the trunk) and a 'foot' link",
-            model.name
-        )));
+        return Err(ScenarioModelError::NotSaff {
+            model: model.name.clone(),
+        }
+        .into());
     }
     let params = SaffParams {
         m_trunk: model.inertias[0].mass,
@@ -198,8 +180,8 @@ pub fn run_saff_observed(
 ) -> Result<SaffRun, RunError> {
     let (model, params) = scenario_model(scenario)?;
     let gains = scenario_gains(scenario, &params);
-    let mut controller = SaffController::new(&model, scenario.controller, gains)
-        .map_err(|e| RunError::Controller(e.to_string()))?;
+    let mut controller =
+        SaffController::new(&model, scenario.controller, gains).map_err(ControllerError::from)?;
     check_period(scenario, &model, &params, &mut controller)?;
     let mut run = Controlled {
         model,
@@ -244,7 +226,7 @@ fn check_period(
     ];
     for (plant, name) in plants {
         let spectrum = sampled_loop::spectrum(model, &plant, scenario.dt, &q, &v, &mut policy)
-            .map_err(|e| RunError::Controller(e.to_string()))?;
+            .map_err(ControllerError::from)?;
         if spectrum.fast_radius > 1.0 + sampled_loop::STABILITY_TOLERANCE {
             return Err(RunError::PeriodTooLong {
                 dt: scenario.dt,
@@ -279,7 +261,7 @@ impl Controlled {
         self.controller.set_reference(self.reference.at(t), 0.0);
         self.controller
             .torque(&self.model, data, q, v)
-            .map_err(|e| RunError::Controller(e.to_string()))
+            .map_err(|e| ControllerError::from(e).into())
     }
 
     /// A CSV row at a state; the controller is evaluated there for its Lyapunov function.

@@ -6,7 +6,7 @@ use crate::rapier::{
     link_shapes_from_urdf, BodyContact, ContactShape, GroundSpec, LinkShapeOptions, RapierError,
     RapierOptions, RapierSim,
 };
-use crate::saff_run::RunError;
+use crate::run_error::{ControllerError, RunError, ScenarioModelError};
 use crate::support::SupportPolygon;
 use crate::whole_body_scenario::WholeBodyScenario;
 use nalgebra::{DVector, Matrix3, UnitQuaternion, Vector3};
@@ -184,11 +184,10 @@ fn add_joint_angles(
     for (joint, angle) in angles {
         let j = joint_index(model, joint)
             .filter(|&j| model.joints[j].nq() == 1)
-            .ok_or_else(|| {
-                RunError::Model(format!(
-                    "{}: [{table}] {joint}: no such one-DoF joint",
-                    model.name
-                ))
+            .ok_or_else(|| ScenarioModelError::NoSuchJoint {
+                model: model.name.clone(),
+                table: table.to_string(),
+                joint: joint.clone(),
             })?;
         q[model.joints[j].idx_q] += angle;
     }
@@ -294,11 +293,12 @@ impl Setup {
 /// period, the scenario key to change.
 fn controller_error(scenario: &WholeBodyScenario, e: ControlError) -> RunError {
     match e {
-        ControlError::UnstableSampledLoop { .. } => RunError::Controller(format!(
-            "dt = {} is too long for this robot: {e}; shorten dt",
-            scenario.dt
-        )),
-        e => RunError::Controller(e.to_string()),
+        ControlError::UnstableSampledLoop { .. } => ControllerError::PeriodTooLong {
+            dt: scenario.dt,
+            source: e,
+        }
+        .into(),
+        e => ControllerError::from(e).into(),
     }
 }
 
@@ -315,21 +315,24 @@ pub fn setup(scenario: &WholeBodyScenario) -> Result<Setup, RunError> {
         locked_angles: scenario.locked_angles.clone(),
         ..LoadOptions::new(Root::FreeFlyer)
     };
-    let (mut model, warnings) =
-        load_urdf_with(path, &options).map_err(|e| RunError::Model(e.to_string()))?;
+    let (mut model, warnings) = load_urdf_with(path, &options).map_err(ScenarioModelError::from)?;
     print_warnings(&warnings);
-    let name = path.display();
     let named_feet: Vec<usize> = scenario
         .feet
         .iter()
         .map(|f| {
-            model.frame_id(f).ok_or_else(|| {
-                RunError::Model(format!("{name}: [robot] feet: no link named '{f}'"))
-            })
+            model
+                .frame_id(f)
+                .ok_or_else(|| ScenarioModelError::NoSuchFoot {
+                    urdf: path.clone(),
+                    foot: f.clone(),
+                })
         })
         .collect::<Result<Vec<_>, _>>()?;
-    check_feet(&model, scenario, &named_feet)
-        .map_err(|e| RunError::Model(format!("{name}: {e}")))?;
+    check_feet(&model, scenario, &named_feet).map_err(|why| ScenarioModelError::BadFeet {
+        urdf: path.clone(),
+        why,
+    })?;
     // The contact frames: the feet themselves, or sole centres at the offset below them.
     let offset = Vector3::from(scenario.sole_offset);
     let (feet, contact_frames): (Vec<usize>, Vec<String>) = if offset == Vector3::zeros() {

@@ -51,6 +51,29 @@ pub enum CliError {
     Interrupted(String),
 }
 
+impl CliError {
+    /// A scenario that cannot be run as it is written (bad input): its name, then why.
+    pub fn scenario(name: &str, why: impl std::fmt::Display) -> Self {
+        CliError::Input(format!("{name}: {why}"))
+    }
+
+    /// The one line printed on stderr.
+    fn message(&self) -> &str {
+        match self {
+            CliError::Input(m) | CliError::Failed(m) | CliError::Interrupted(m) => m,
+        }
+    }
+
+    /// The process's exit code for this failure.
+    fn exit_code(&self) -> ExitCode {
+        ExitCode::from(match self {
+            CliError::Input(_) => 2,
+            CliError::Failed(_) => 1,
+            CliError::Interrupted(_) => 130,
+        })
+    }
+}
+
 impl From<String> for CliError {
     fn from(message: String) -> Self {
         CliError::Input(message)
@@ -67,6 +90,12 @@ fn install_panic_hook() {
     }));
 }
 
+/// Prints the failure's line on stderr and gives its exit code.
+fn report(e: &CliError) -> ExitCode {
+    eprintln!("saffron: {}", e.message());
+    e.exit_code()
+}
+
 fn main() -> ExitCode {
     install_panic_hook();
     let cli = match Cli::try_parse() {
@@ -74,8 +103,7 @@ fn main() -> ExitCode {
         Err(e) if e.use_stderr() => {
             let message = e.to_string();
             let first = message.lines().next().unwrap_or("invalid arguments");
-            eprintln!("saffron: {}", first.trim_start_matches("error: "));
-            return ExitCode::from(2);
+            return report(&CliError::Input(first.trim_start_matches("error: ").into()));
         }
         Err(e) => {
             // --help and --version.
@@ -100,17 +128,6 @@ fn main() -> ExitCode {
             let _ = writeln!(std::io::stdout(), "{output}");
             ExitCode::SUCCESS
         }
-        Err(CliError::Input(message)) => {
-            eprintln!("saffron: {message}");
-            ExitCode::from(2)
-        }
-        Err(CliError::Failed(message)) => {
-            eprintln!("saffron: {message}");
-            ExitCode::from(1)
-        }
-        Err(CliError::Interrupted(message)) => {
-            eprintln!("saffron: {message}");
-            ExitCode::from(130)
-        }
+        Err(e) => report(&e),
     }
 }

@@ -116,7 +116,7 @@ pub fn run(args: &RunArgs, interrupt: &Interrupt) -> Result<String, CliError> {
     let mut csv = CsvStream::new(args.csv.as_deref(), SAFF_CSV_HEADER).map_err(CliError::Failed)?;
     let mut on_row = |row: &SaffRow| csv.row(|out| row.write_csv(out));
     let run = run_saff_observed(&scenario, &stop, &mut on_row)
-        .map_err(|e| CliError::Input(format!("{name}: {e}")))?;
+        .map_err(|e| CliError::scenario(&name, e))?;
     csv.finish().map_err(CliError::Failed)?;
     let last_t = run.rows.last().map_or(0.0, |r| r.t);
     let ended = Ended::of(&run.error, run.interrupted, last_t);
@@ -124,7 +124,7 @@ pub fn run(args: &RunArgs, interrupt: &Interrupt) -> Result<String, CliError> {
     if args.records() {
         let title = outputs.title();
         let recording = record_saff(&scenario, &run, &title, DEFAULT_FPS)
-            .map_err(|e| CliError::Input(format!("{name}: {e}")))?;
+            .map_err(|e| CliError::scenario(&name, e))?;
         outputs.recording = Some(recording);
     }
     outputs.write(
@@ -225,7 +225,7 @@ fn run_whole_body_scenario(args: &RunArgs, interrupt: &Interrupt) -> Result<Stri
         WholeBodyScenario::load(&args.scenario).map_err(|e| CliError::Input(e.to_string()))?;
     args.check_outputs(Some(&scenario.model))?;
     let name = args.scenario.display().to_string();
-    let input = |e: saffron_sim::run_error::RunError| CliError::Input(format!("{name}: {e}"));
+    let input = |e| CliError::scenario(&name, e);
     let title = format!("{name} — {}", scenario.controller.name());
     let mut stream = RowStream {
         csv: CsvStream::new(args.csv.as_deref(), CSV_HEADER).map_err(CliError::Failed)?,

@@ -7,8 +7,8 @@ use super::convert::{quat_to_glam, se3_to_pose, to_glam};
 use super::RapierError;
 use nalgebra::{Matrix3, Rotation3, Unit, UnitQuaternion, Vector3};
 use rapier3d_f64::prelude::{
-    GenericJointBuilder, JointAxesMask, MassProperties, MultibodyIndex, PhysicsWorld,
-    RigidBodyBuilder, RigidBodyHandle,
+    GenericJointBuilder, JointAxesMask, MassProperties, Multibody, MultibodyIndex,
+    MultibodyJointSet, PhysicsWorld, RigidBodyBuilder, RigidBodyHandle,
 };
 use saffron_multibody::spatial::Se3;
 use saffron_multibody::{JointKind, Model};
@@ -235,10 +235,7 @@ fn settle_multibody(
         .map(|&h| world.multibody_joints.rigid_body_link(h).map(|l| l.id))
         .collect::<Option<_>>()
         .expect("every body joined the multibody");
-    let mb = world
-        .multibody_joints
-        .get_multibody_mut(index)
-        .expect("multibody exists");
+    let mb = multibody_mut(&mut world.multibody_joints, index);
     mb.forward_kinematics(&world.bodies, true);
     mb.damping_mut().fill(0.0);
     mb.set_self_contacts_enabled(false);
@@ -269,6 +266,19 @@ fn settle_multibody(
         });
     }
     Ok(dofs)
+}
+
+/// The multibody at `index` of an [`Articulation::Multibody`] (which exists by construction).
+pub(super) fn multibody(joints: &MultibodyJointSet, index: MultibodyIndex) -> &Multibody {
+    joints.get_multibody(index).expect("multibody exists")
+}
+
+/// [`multibody`], mutable.
+pub(super) fn multibody_mut(
+    joints: &mut MultibodyJointSet,
+    index: MultibodyIndex,
+) -> &mut Multibody {
+    joints.get_multibody_mut(index).expect("multibody exists")
 }
 
 /// Rapier computes a body's mass properties (colliders + the additional ones) at the next step's

@@ -4,7 +4,7 @@
 //! for diagnostics.
 
 use super::convert::{pose_to_se3, quat_to_glam, quat_to_na, to_glam, to_na};
-use super::multibody::{translation, Articulation};
+use super::multibody::{multibody, multibody_mut, translation, Articulation};
 use super::{RapierError, RapierSim};
 use nalgebra::{DMatrix, DVector, Quaternion, UnitQuaternion, Vector3};
 use rapier3d_f64::math::Pose;
@@ -42,11 +42,7 @@ impl RapierSim {
                 } else {
                     None
                 };
-                let mb = self
-                    .world
-                    .multibody_joints
-                    .get_multibody_mut(index)
-                    .expect("multibody exists");
+                let mb = multibody_mut(&mut self.world.multibody_joints, index);
                 for d in &self.dofs {
                     let current = mb.link(d.link).expect("link exists").joint().coords()[d.coord];
                     self.gen_scratch[d.gen] = q[d.iq] - current;
@@ -217,11 +213,7 @@ impl RapierSim {
                 self.write_root(&pose, lin, ang);
             }
             Articulation::Multibody { index, root_free } => {
-                let mb = self
-                    .world
-                    .multibody_joints
-                    .get_multibody(index)
-                    .expect("multibody exists");
+                let mb = multibody(&self.world.multibody_joints, index);
                 let vel = mb.generalized_velocity();
                 for d in &self.dofs {
                     self.q[d.iq] = mb.link(d.link).expect("link exists").joint().coords()[d.coord];

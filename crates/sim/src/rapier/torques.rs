@@ -2,7 +2,7 @@
 //! [`super`]: *Joint torques*).
 
 use super::convert::{quat_to_na, to_glam, to_na};
-use super::multibody::Articulation;
+use super::multibody::{multibody, multibody_mut, Articulation};
 use super::state::check_input;
 use super::{RapierError, RapierSim};
 
@@ -56,11 +56,7 @@ impl RapierSim {
         };
         match self.torque_mechanism {
             TorqueMechanism::JointSpring => {
-                let mb = self
-                    .world
-                    .multibody_joints
-                    .get_multibody_mut(index)
-                    .expect("multibody exists");
+                let mb = multibody_mut(&mut self.world.multibody_joints, index);
                 for d in &self.dofs {
                     let link = mb.link_mut(d.link).expect("link exists");
                     let q = link.joint.coords()[d.coord];
@@ -73,11 +69,7 @@ impl RapierSim {
                     self.world.bodies[h].reset_forces(false);
                     self.world.bodies[h].reset_torques(false);
                 }
-                let mb = self
-                    .world
-                    .multibody_joints
-                    .get_multibody(index)
-                    .expect("multibody exists");
+                let mb = multibody(&self.world.multibody_joints, index);
                 for d in &self.dofs {
                     let tau = self.tau[d.iv];
                     if tau == 0.0 {

@@ -137,7 +137,8 @@ pub(super) fn no_contacts(contact_bodies: &[ContactBody]) -> Vec<BodyContact> {
 
 impl RapierSim {
     /// Contact of each contact body with the current ground during the last step, one entry per
-    /// distinct body of [`RapierOptions::contact_shapes`] in order of first appearance.
+    /// distinct body of [`RapierOptions::contact_shapes`](super::RapierOptions::contact_shapes)
+    /// in order of first appearance.
     pub fn contacts(&self) -> &[BodyContact] {
         &self.contacts
     }

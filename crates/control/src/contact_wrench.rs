@@ -75,31 +75,38 @@ impl ContactConstraints {
         rotation: &Matrix3<f64>,
         world: impl Fn(usize, Option<usize>) -> f64,
     ) {
-        let local = |k: usize, column: Option<usize>| -> f64 {
-            let base = 3 * (k / 3);
-            (0..3)
-                .map(|r| rotation[(r, k % 3)] * world(base + r, column))
-                .sum()
+        // The local wrench `[Rᵀ f; Rᵀ n]` of one variable's coefficients (or the constant part),
+        // computed once and shared by every row.
+        let local = |column: Option<usize>| -> WrenchRow {
+            let world: WrenchRow = std::array::from_fn(|k| world(k, column));
+            std::array::from_fn(|k| {
+                let base = 3 * (k / 3);
+                (0..3).map(|r| rotation[(r, k % 3)] * world[base + r]).sum()
+            })
         };
-        let combine = |row: &WrenchRow, column: Option<usize>| -> f64 {
+        let combine = |row: &WrenchRow, local: &WrenchRow| -> f64 {
             (0..6)
                 .filter(|&k| row[k] != 0.0)
-                .map(|k| row[k] * local(k, column))
+                .map(|k| row[k] * local[k])
                 .sum()
         };
-        for (k, row) in self.cone_rows().iter().enumerate() {
-            let r = CONE_ROWS * contact + k;
-            for j in 0..n {
-                d.cone_matrix[(r, j)] = combine(row, Some(j));
+        let (cone, linear) = (self.cone_rows(), self.linear_rows());
+        let (cone_row0, linear_row0) = (CONE_ROWS * contact, LINEAR_ROWS * contact);
+        for j in 0..n {
+            let wrench = local(Some(j));
+            for (k, row) in cone.iter().enumerate() {
+                d.cone_matrix[(cone_row0 + k, j)] = combine(row, &wrench);
             }
-            d.cone_offset[r] = combine(row, None);
+            for (k, row) in linear.iter().enumerate() {
+                d.g[(linear_row0 + k, j)] = combine(row, &wrench);
+            }
         }
-        for (k, row) in self.linear_rows().iter().enumerate() {
-            let r = LINEAR_ROWS * contact + k;
-            for j in 0..n {
-                d.g[(r, j)] = combine(row, Some(j));
-            }
-            d.h[r] = -combine(row, None);
+        let offset = local(None);
+        for (k, row) in cone.iter().enumerate() {
+            d.cone_offset[cone_row0 + k] = combine(row, &offset);
+        }
+        for (k, row) in linear.iter().enumerate() {
+            d.h[linear_row0 + k] = -combine(row, &offset);
         }
     }
 

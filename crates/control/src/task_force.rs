@@ -452,7 +452,7 @@ impl TaskForceController {
                 source,
             })?;
         }
-        self.feedback_torque.fill(0.0);
+        self.feedback_torque.as_mut_slice().fill(0.0);
         let mut row0 = 0;
         for (index, ((task, gains), state)) in
             self.tasks.iter().zip(&mut self.task_states).enumerate()

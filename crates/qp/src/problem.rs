@@ -112,8 +112,13 @@ impl QpData {
     /// Whether the values are admissible: A, b, G, C, c finite; w finite and ≥ 0; ε finite and
     /// ≥ 0; h, lower, upper not NaN.
     pub fn is_valid(&self) -> bool {
-        let finite = |s: &[f64]| s.iter().all(|x| x.is_finite());
-        let not_nan = |s: &[f64]| s.iter().all(|x| !x.is_nan());
+        // Eight entries per test, without early exit inside a block, so that it vectorizes.
+        let all = |s: &[f64], holds: fn(f64) -> bool| {
+            s.chunks(8)
+                .all(|block| block.iter().fold(true, |ok, &x| ok & holds(x)))
+        };
+        let finite = |s: &[f64]| all(s, f64::is_finite);
+        let not_nan = |s: &[f64]| all(s, |x| !x.is_nan());
         finite(self.a.as_slice())
             && finite(self.b.as_slice())
             && self.weights.iter().all(|w| w.is_finite() && *w >= 0.0)

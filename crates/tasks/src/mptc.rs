@@ -110,7 +110,10 @@ pub fn update_task_dynamics(
     let (n, nv) = (state.x.len(), model.nv);
     // Jᵀ, then M⁻¹ Jᵀ column by column (the sparse factorization of M).
     state.jacobian_t.tr_copy_from(&state.jacobian);
-    state.minv_jt.copy_from(&state.jacobian_t);
+    state
+        .minv_jt
+        .as_mut_slice()
+        .copy_from_slice(state.jacobian_t.as_slice());
     for (column, support) in state
         .minv_jt
         .as_mut_slice()
@@ -206,8 +209,8 @@ fn full_posture_dynamics(data: &Data, state: &mut TaskState) -> Result<(), TaskE
             state.inertia[(c, r)] = value;
         }
     }
-    state.pinv.fill(0.0);
-    state.pinv_t.fill(0.0);
+    state.pinv.as_mut_slice().fill(0.0);
+    state.pinv_t.as_mut_slice().fill(0.0);
     for r in 0..n {
         for b in 0..6 {
             state.pinv[(r, b)] = -x[(b, r)];

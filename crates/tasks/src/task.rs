@@ -350,9 +350,9 @@ impl Task {
         v: &[f64],
         state: &mut TaskState,
     ) {
-        state.x.fill(0.0);
-        state.bias.fill(0.0);
-        state.jacobian.fill(0.0);
+        state.x.as_mut_slice().fill(0.0);
+        state.bias.as_mut_slice().fill(0.0);
+        state.jacobian.as_mut_slice().fill(0.0);
         match &self.kind {
             TaskKind::CenterOfMass => add_com(self, data, state, 1.0),
             TaskKind::FramePosition { frame } => add_frame(self, model, data, *frame, state, 1.0),

@@ -84,10 +84,17 @@ impl ContactConstraints {
                 (0..3).map(|r| rotation[(r, k % 3)] * world[base + r]).sum()
             })
         };
+        // Σ over the row's non-zero coefficients; a zero coefficient contributes −0.0, the
+        // exact identity of addition, so the sum is that of the non-zero terms, without a branch.
         let combine = |row: &WrenchRow, local: &WrenchRow| -> f64 {
             (0..6)
-                .filter(|&k| row[k] != 0.0)
-                .map(|k| row[k] * local[k])
+                .map(|k| {
+                    if row[k] != 0.0 {
+                        row[k] * local[k]
+                    } else {
+                        -0.0
+                    }
+                })
                 .sum()
         };
         let (cone, linear) = (self.cone_rows(), self.linear_rows());

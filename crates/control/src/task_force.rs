@@ -27,8 +27,8 @@ use nalgebra::{DMatrix, DVector};
 use saffron_multibody::{Data, JointKind, Model, ShapeMismatch};
 use saffron_qp::{Allocator, QpData, QpSettings, QpShape, QpStatus};
 use saffron_tasks::mptc::{
-    desired_task_force, feedback_task_force, feedforward_task_force, gathered_dots, lyapunov,
-    update_task_dynamics,
+    add_combination, desired_task_force, feedback_task_force, feedforward_task_force,
+    gathered_dots, lyapunov, update_task_dynamics,
 };
 use saffron_tasks::{
     update_dynamics, Task, TaskError, TaskGains, TaskKind, TaskReference, TaskState,
@@ -701,28 +701,6 @@ fn contact_coupling(
     }
 }
 
-/// `column −= Σ_s w_s b_s` over the columns `b_s` of `b` (`column.len()` rows each), the terms
-/// subtracted in order of `s` for every entry, four columns of `b` per pass over `column`.
-fn subtract_combination(column: &mut [f64], weights: &[f64], b: &[f64]) {
-    let n = column.len();
-    let groups = weights.len() / 4;
-    for g in 0..groups {
-        let w = &weights[4 * g..4 * g + 4];
-        let b = &b[4 * g * n..(4 * g + 4) * n];
-        let (b0, rest) = b.split_at(n);
-        let (b1, rest) = rest.split_at(n);
-        let (b2, b3) = rest.split_at(n);
-        for ((((a, &x0), &x1), &x2), &x3) in column.iter_mut().zip(b0).zip(b1).zip(b2).zip(b3) {
-            *a = *a - w[0] * x0 - w[1] * x1 - w[2] * x2 - w[3] * x3;
-        }
-    }
-    for (s, &w) in weights.iter().enumerate().skip(4 * groups) {
-        for (a, &x) in column.iter_mut().zip(&b[s * n..(s + 1) * n]) {
-            *a -= w * x;
-        }
-    }
-}
-
 /// Row `r` of a task's block of `A` (written into `column`, a column of `Aᵀ`); returns that
 /// row's offset `c`.
 #[allow(clippy::too_many_arguments)]
@@ -750,8 +728,9 @@ fn fill_row(
                 offset += weight * h_s;
             }
             let na = actuated.len();
-            subtract_combination(
+            add_combination(
                 &mut column[..na],
+                -1.0,
                 coupling.as_slice(),
                 contact_b_t.as_slice(),
             );

@@ -85,7 +85,7 @@ pub fn frame_jacobian(model: &Model, data: &Data, frame_id: usize, out: &mut Mat
     check::data("frame_jacobian", model, data);
     check::frame("frame_jacobian", model, data, frame_id);
     check::columns("frame_jacobian", "out", model, out.ncols());
-    out.fill(0.0);
+    out.as_mut_slice().fill(0.0);
     let frame = &model.frames[frame_id];
     let Some(body) = frame.body else { return };
     let p = frame_placement(data, frame.body, &frame.placement).translation;

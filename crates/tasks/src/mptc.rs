@@ -130,7 +130,8 @@ pub fn update_task_dynamics(
         for r in 0..n {
             let row = &mut state.row_scratch[r..n];
             let support = &state.supports[r];
-            dots_with_columns(&jt[r * nv..(r + 1) * nv], &x[r * nv..n * nv], support, row);
+            let (jt_r, x_from_r) = (&jt[r * nv..(r + 1) * nv], &x[r * nv..n * nv]);
+            dots_with_columns(jt_r, x_from_r, Some(support), row);
             for (c, &value) in (r..n).zip(row.iter()) {
                 inertia[c * n + r] = value;
                 inertia[r * n + c] = value;
@@ -145,14 +146,9 @@ pub fn update_task_dynamics(
         let x = state.minv_jt.as_slice();
         let t = state.pinv_t.as_mut_slice();
         t.fill(0.0);
-        for r in 0..n {
-            let column = &mut t[r * nv..(r + 1) * nv];
-            for s in 0..n {
-                let lambda = state.inertia[(s, r)];
-                for (out, &xs) in column.iter_mut().zip(&x[s * nv..(s + 1) * nv]) {
-                    *out += xs * lambda;
-                }
-            }
+        let lambda = state.inertia.as_slice();
+        for (r, column) in t.chunks_exact_mut(nv).enumerate() {
+            add_combination(column, 1.0, &lambda[r * n..(r + 1) * n], x);
         }
     }
     state.pinv.tr_copy_from(&state.pinv_t);
@@ -202,7 +198,7 @@ fn full_posture_dynamics(data: &Data, state: &mut TaskState) -> Result<(), TaskE
     for r in 0..n {
         let m_br = &m.as_slice()[(6 + r) * nv..(6 + r) * nv + 6];
         let row = &mut state.row_scratch[r..n];
-        dots_with_columns(m_br, &x.as_slice()[6 * r..6 * n], &[0, 1, 2, 3, 4, 5], row);
+        dots_with_columns(m_br, &x.as_slice()[6 * r..6 * n], None, row);
         for (c, &coupling) in (r..n).zip(row.iter()) {
             let value = m[(6 + r, 6 + c)] - coupling;
             state.inertia[(r, c)] = value;
@@ -269,18 +265,53 @@ pub fn gathered_dots<const K: usize>(a: &[f64], b: [&[f64]; K], support: &[usize
     sums
 }
 
-/// `out[c] = a · b_c` for the consecutive columns `b_c` of `b` (`a.len()` entries each), `a`
-/// zero outside `support`, four at a time with [`gathered_dots`].
-fn dots_with_columns(a: &[f64], b: &[f64], support: &[usize], out: &mut [f64]) {
+/// `[a · b_0, …, a · b_(K−1)]` summed in order over `support` ([`gathered_dots`], for an `a`
+/// zero outside it) or, without one, over every entry ([`dots`]).
+#[inline]
+fn dots_on<const K: usize>(a: &[f64], b: [&[f64]; K], support: Option<&[usize]>) -> [f64; K] {
+    match support {
+        Some(support) => gathered_dots(a, b, support),
+        None => dots(a, b),
+    }
+}
+
+/// `out[c] = a · b_c` for the consecutive columns `b_c` of `b` (`a.len()` entries each), four
+/// at a time with [`dots_on`].
+fn dots_with_columns(a: &[f64], b: &[f64], support: Option<&[usize]>, out: &mut [f64]) {
     let n = a.len();
     let mut columns = b.chunks_exact(n);
     let mut blocks = out.chunks_exact_mut(4);
     for block in blocks.by_ref() {
         let mut next = || columns.next().unwrap_or(&[]);
-        block.copy_from_slice(&gathered_dots(a, [next(), next(), next(), next()], support));
+        block.copy_from_slice(&dots_on(a, [next(), next(), next(), next()], support));
     }
     for (value, column) in blocks.into_remainder().iter_mut().zip(columns) {
-        *value = gathered_dots(a, [column], support)[0];
+        *value = dots_on(a, [column], support)[0];
+    }
+}
+
+/// `column ← column + σ Σ_s w_s b_s` for `σ = sign` (±1) over the columns `b_s` of `b`
+/// (`column.len()` entries each, as many as `weights`): every entry gets its terms `σ w_s b_s`
+/// added in order of `s` — the values of one pass per `s`, `a − w b` for `σ = −1` — four
+/// columns of `b` per pass over `column`.
+pub fn add_combination(column: &mut [f64], sign: f64, weights: &[f64], b: &[f64]) {
+    let n = column.len();
+    let groups = weights.len() / 4;
+    for g in 0..groups {
+        let w: [f64; 4] = std::array::from_fn(|k| sign * weights[4 * g + k]);
+        let b = &b[4 * g * n..(4 * g + 4) * n];
+        let (b0, rest) = b.split_at(n);
+        let (b1, rest) = rest.split_at(n);
+        let (b2, b3) = rest.split_at(n);
+        for ((((a, &x0), &x1), &x2), &x3) in column.iter_mut().zip(b0).zip(b1).zip(b2).zip(b3) {
+            *a = *a + w[0] * x0 + w[1] * x1 + w[2] * x2 + w[3] * x3;
+        }
+    }
+    for (s, &weight) in weights.iter().enumerate().skip(4 * groups) {
+        let w = sign * weight;
+        for (a, &x) in column.iter_mut().zip(&b[s * n..(s + 1) * n]) {
+            *a += w * x;
+        }
     }
 }
 

@@ -54,7 +54,7 @@ fn consistent_feedback_is_exact_in_stance_and_positive_in_flight() {
     let mut rng = StdRng::seed_from_u64(11);
     for scenario in SCENARIOS {
         let (model, data, controller) = rcf_at_nominal(scenario);
-        let inner = &controller.controller;
+        let inner = controller.task_force();
         let tasks = inner.task_states();
         let contacts = inner.contact_states();
         let chosen = [0, tasks.len() - 2];
@@ -65,18 +65,18 @@ fn consistent_feedback_is_exact_in_stance_and_positive_in_flight() {
             .iter()
             .map(|&n| DVector::from_fn(n, |_, _| rng.random_range(-50.0..50.0)))
             .collect();
-        let na = inner.actuated.len();
+        let na = inner.actuated_dofs().len();
         let mut torque = DVector::zeros(na);
         law.add_torque(
             (&model, &data),
             (tasks, contacts),
             &feedback,
-            &inner.actuated,
+            inner.actuated_dofs(),
             &mut torque,
         )
         .expect("the CoM and trunk are controllable in double support");
         let mut generalized = DVector::zeros(model.nv);
-        for (i, &dof) in inner.actuated.iter().enumerate() {
+        for (i, &dof) in inner.actuated_dofs().iter().enumerate() {
             generalized[dof] = torque[i];
         }
         // Stance: each chosen task's Λ_k ẍ_k equals its own impedance force.
@@ -94,10 +94,10 @@ fn consistent_feedback_is_exact_in_stance_and_positive_in_flight() {
         }
         // Flight: Λ_p ẍ_p = G f with G = Λ_p Φ_f Φ_s⁻¹ Λ_p⁻¹.
         let phi_s = law
-            .stance_map(&model, &data, tasks, contacts, &inner.actuated)
+            .stance_map(&model, &data, tasks, contacts, inner.actuated_dofs())
             .clone();
         let phi_f = law
-            .stance_map(&model, &data, tasks, &[], &inner.actuated)
+            .stance_map(&model, &data, tasks, &[], inner.actuated_dofs())
             .clone();
         let m: usize = chosen.iter().map(|&k| dims[k]).sum();
         let mut lambda = DMatrix::zeros(m, m);

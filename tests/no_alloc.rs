@@ -157,10 +157,7 @@ fn whole_body_cycles_allocate_nothing(feedback: Feedback) {
             controller.compute(biped, &mut data, q, v, offset).unwrap();
         }
     });
-    assert_eq!(
-        *controller.controller.status(),
-        saffron::qp::QpStatus::Unconstrained
-    );
+    assert_eq!(*controller.status(), saffron::qp::QpStatus::Unconstrained);
     assert_eq!(
         n, 0,
         "100 whole-body RCF cycles ({feedback:?}) allocated {n} times"

@@ -447,9 +447,9 @@ fn lyapunov_rate_of_equation_17_matches_the_simulated_energy_decay() {
         let tau_j = controller.torque(&model, &mut data, &q, &v).unwrap();
         // Actual generalized force in stance: Sᵀ τ_j + J_2ᵀ w_2 = [w, τ_j + w].
         let generalized = nalgebra::DVector::from_vec(vec![r.w_foot, tau_j + r.w_foot]);
-        let state = &controller.inner.task_states()[0];
+        let state = &controller.task_force().task_states()[0];
         let reference = &controller.references()[0];
-        let task_gains = &controller.inner.tasks[0].1;
+        let task_gains = &controller.task_force().tasks()[0].1;
         let mut desired = nalgebra::DVector::zeros(1);
         let mut actual = nalgebra::DVector::zeros(1);
         desired_task_force(state, task_gains, reference, &mut desired);

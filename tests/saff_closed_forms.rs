@@ -295,7 +295,7 @@ fn absolute_com_foot_is_equations_44_and_45() {
     };
     controller.set_reference(r, 0.0);
     controller.torque(&model, &mut data, &s.q, &s.v).unwrap();
-    let w = controller.inner.inputs()[1];
+    let w = controller.task_force().inputs()[1];
     let (_, w_paper) = paper::absolute_com_foot(
         -r.zddot,
         0.0,

@@ -89,7 +89,7 @@ pub fn run(
             result.map_err(|e| format!("{name}: controller at t = {t} s: {e}"))?;
             if round == 0 {
                 // Warm-up round; it counts the allocation paths.
-                let path = match controller.controller.status() {
+                let path = match controller.status() {
                     QpStatus::Unconstrained => 0,
                     QpStatus::Solved { .. } => 1,
                     QpStatus::Failed { .. } => 2,
@@ -97,7 +97,7 @@ pub fn run(
                 paths[path] += 1;
                 continue;
             }
-            let timings = controller.controller.timings();
+            let timings = controller.task_force().timings();
             cycles.push(ns / 1000.0);
             phases[0].push(timings.dynamics_ns / 1000.0);
             phases[1].push(timings.tasks_ns / 1000.0);

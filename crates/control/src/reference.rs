@@ -15,7 +15,7 @@
 //! the value at the state the controller was built from until it is set. Setting a reference
 //! and computing a cycle allocate nothing.
 
-use crate::task_force::{actuated_dofs, ContactConstraints};
+use crate::task_force::{actuated_dofs, ContactConstraints, TaskForceController};
 use crate::whole_body::{WholeBodyConfig, WholeBodyController, WholeBodyGains, WholeBodyKind};
 use crate::ControlError;
 use nalgebra::DVector;
@@ -226,6 +226,17 @@ impl WholeBodyController {
     /// The DoFs the torques of [`Self::compute_references`] drive, in their order.
     pub fn actuated_dofs(&self) -> &[usize] {
         &self.controller.actuated
+    }
+
+    /// The task-force controller underneath: its tasks, gains and last cycle's states
+    /// (read-only; the references and gains change through this controller's methods).
+    pub fn task_force(&self) -> &TaskForceController {
+        &self.controller
+    }
+
+    /// How the last cycle's allocation was solved.
+    pub fn status(&self) -> &QpStatus {
+        self.controller.status()
     }
 
     /// `task`'s error `x_ref − x` at the last cycle's state, written into `out` (3 values, or

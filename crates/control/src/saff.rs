@@ -67,7 +67,7 @@ pub struct RelativeReference {
 /// One of the paper's controllers on a SAFF model, with its task references.
 pub struct SaffController {
     pub kind: SaffControllerKind,
-    pub inner: TaskForceController,
+    pub(crate) inner: TaskForceController,
     references: Vec<TaskReference>,
 }
 
@@ -87,6 +87,17 @@ fn set_scalar(reference: &mut TaskReference, z: f64, zdot: f64, zddot: f64) {
 }
 
 impl SaffController {
+    /// The task-force controller underneath (read-only): its tasks, gains, last cycle's
+    /// states and inputs.
+    pub fn task_force(&self) -> &TaskForceController {
+        &self.inner
+    }
+
+    /// Task `task`'s gains to change (see [`TaskForceController::task_gains_mut`]).
+    pub fn task_gains_mut(&mut self, task: usize) -> Option<&mut TaskGains> {
+        self.inner.task_gains_mut(task)
+    }
+
     pub fn new(
         model: &Model,
         kind: SaffControllerKind,

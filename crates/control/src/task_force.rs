@@ -155,10 +155,10 @@ pub fn actuated_dofs(model: &Model) -> Vec<usize> {
 
 /// Tasks with gains, planned contacts, and every buffer of one control cycle.
 pub struct TaskForceController {
-    pub tasks: Vec<(Task, TaskGains)>,
-    pub contacts: Vec<Task>,
+    pub(crate) tasks: Vec<(Task, TaskGains)>,
+    pub(crate) contacts: Vec<Task>,
     pub allocation: Allocation,
-    pub actuated: Vec<usize>,
+    pub(crate) actuated: Vec<usize>,
     task_states: Vec<TaskState>,
     contact_states: Vec<TaskState>,
     /// `f_est = A u + c`: the allocation matrix (stored transposed, one contiguous column per
@@ -375,6 +375,27 @@ impl TaskForceController {
             timings: CycleTimings::default(),
             actuated,
         }
+    }
+
+    /// The tasks and their gains, in the order of [`Self::task_states`].
+    pub fn tasks(&self) -> &[(Task, TaskGains)] {
+        &self.tasks
+    }
+
+    /// Task `task`'s gains to change (`None` past the last task). The next cycle checks them:
+    /// [`ControlError::NonFiniteGain`], [`ControlError::GainLength`].
+    pub fn task_gains_mut(&mut self, task: usize) -> Option<&mut TaskGains> {
+        self.tasks.get_mut(task).map(|(_, gains)| gains)
+    }
+
+    /// The planned contacts.
+    pub fn contacts(&self) -> &[Task] {
+        &self.contacts
+    }
+
+    /// The DoFs (indices into `v`) the joint torques drive, in the order of the torques.
+    pub fn actuated_dofs(&self) -> &[usize] {
+        &self.actuated
     }
 
     pub fn task_states(&self) -> &[TaskState] {

@@ -191,7 +191,7 @@ pub struct WholeBodyConfig {
 /// A whole-body controller with its references (the initial task values, plus a CoM offset).
 pub struct WholeBodyController {
     pub kind: WholeBodyKind,
-    pub controller: TaskForceController,
+    pub(crate) controller: TaskForceController,
     pub(crate) initial: Vec<DVector<f64>>,
     pub(crate) references: Vec<TaskReference>,
     /// Desired `(stiffness, damping)` per task row, before the sampling caps.

@@ -110,14 +110,14 @@ fn task_force_cycle_rejects_a_non_finite_gain() {
     let mut data = Data::new(&model);
     let mut c = saff_controller(&model);
     c.torque(&model, &mut data, &Q, &V).unwrap();
-    c.inner.tasks[0].1.damping[0] = f64::INFINITY;
+    c.task_gains_mut(0).unwrap().damping[0] = f64::INFINITY;
     let error = c.torque(&model, &mut data, &Q, &V).unwrap_err();
     assert_eq!(
         error.to_string(),
         "gain damping[0] of task com relative to 'foot' = inf is not finite"
     );
-    c.inner.tasks[0].1.damping[0] = 500.0;
-    c.inner.tasks[0].1.stiffness[0] = f64::NAN;
+    c.task_gains_mut(0).unwrap().damping[0] = 500.0;
+    c.task_gains_mut(0).unwrap().stiffness[0] = f64::NAN;
     let error = c.torque(&model, &mut data, &Q, &V).unwrap_err();
     assert!(
         matches!(&error, ControlError::NonFiniteGain { name, value }
@@ -131,7 +131,7 @@ fn task_force_cycle_rejects_gains_of_the_wrong_length() {
     let model = saff();
     let mut data = Data::new(&model);
     let mut c = saff_controller(&model);
-    c.inner.tasks[0].1.stiffness = nalgebra::DVector::from_element(2, 5000.0);
+    c.task_gains_mut(0).unwrap().stiffness = nalgebra::DVector::from_element(2, 5000.0);
     let error = c.torque(&model, &mut data, &Q, &V).unwrap_err();
     assert_eq!(
         error,

@@ -227,8 +227,8 @@ impl PyController {
             })
             .map_err(|e| model.named(e))
         })?;
-        let longest = (0..controller.controller.tasks.len())
-            .map(|k| controller.controller.tasks[k].0.dim())
+        let longest = (controller.task_force().tasks().iter())
+            .map(|(task, _)| task.dim())
             .max()
             .unwrap_or(0);
         Ok(PyController {

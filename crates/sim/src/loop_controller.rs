@@ -201,12 +201,12 @@ impl LoopController {
     /// How the last cycle's QP was solved.
     pub fn status(&self) -> &QpStatus {
         match self {
-            LoopController::Planned(c) => c.controller.status(),
+            LoopController::Planned(c) => c.status(),
             LoopController::Switching {
                 by_contacts,
                 active,
                 ..
-            } => by_contacts[*active].controller.status(),
+            } => by_contacts[*active].status(),
             LoopController::InverseDynamics { controller, .. } => controller.status(),
         }
     }

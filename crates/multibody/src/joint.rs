@@ -2,7 +2,7 @@
 //! (Featherstone, *RBDA*, Table 4.1).
 
 use crate::spatial::{Force, Motion, Se3};
-use nalgebra::{Matrix3, Quaternion, Rotation3, Unit, UnitQuaternion, Vector3};
+use nalgebra::{Matrix3, Rotation3, Unit, Vector3};
 
 /// The kinds of joint Saffron models. Fixed URDF joints never appear here: they are merged
 /// into their parent body when the model is built.
@@ -70,7 +70,7 @@ impl JointKind {
     pub fn transform(&self, q: &[f64]) -> Se3 {
         match self {
             JointKind::FreeFlyer => {
-                let quat = UnitQuaternion::new_normalize(Quaternion::new(q[6], q[3], q[4], q[5]));
+                let quat = crate::configuration::free_flyer_rotation(q);
                 Se3::from_quaternion(&quat, Vector3::new(q[0], q[1], q[2]))
             }
             JointKind::Revolute { axis } | JointKind::Continuous { axis } => Se3::new(

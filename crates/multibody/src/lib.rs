@@ -28,6 +28,7 @@ pub mod centroidal;
 mod check;
 pub mod cholesky;
 pub mod com;
+pub mod configuration;
 pub mod crba;
 pub mod data;
 pub mod error;

@@ -447,7 +447,7 @@ fn check_feet(model: &Model, scenario: &WholeBodyScenario, feet: &[usize]) -> Re
 
 /// The free-flyer base's orientation in `q = [x, y, z, qx, qy, qz, qw, …]`.
 pub fn base_rotation(q: &DVector<f64>) -> UnitQuaternion<f64> {
-    UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q[6], q[3], q[4], q[5]))
+    saffron_multibody::configuration::free_flyer_rotation(q.as_slice())
 }
 
 /// Rotates the base so that the stance foot is level (its frame world-aligned) and lowers it

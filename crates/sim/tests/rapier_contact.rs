@@ -68,7 +68,7 @@ fn box_rests_on_the_ground_then_falls_to_the_lower_ground() {
         sim.step().unwrap();
     }
     let (q, v) = sim.state();
-    let rot = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q[6], q[3], q[4], q[5]));
+    let rot = saffron_multibody::configuration::free_flyer_rotation(q.as_slice());
     // Tilt: angle between the box's z axis and the vertical (its yaw is free).
     let tilt = (rot * Vector3::z()).angle(&Vector3::z());
     let contact = sim.contacts()[0];

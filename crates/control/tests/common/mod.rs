@@ -35,7 +35,7 @@ pub const CROUCH: [(&str, f64); 6] = [
 ];
 
 pub fn base_rotation(q: &DVector<f64>) -> UnitQuaternion<f64> {
-    UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q[6], q[3], q[4], q[5]))
+    saffron_multibody::configuration::free_flyer_rotation(q.as_slice())
 }
 
 pub fn placements(model: &Model, q: &DVector<f64>) -> Data {

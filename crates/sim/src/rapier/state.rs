@@ -6,7 +6,7 @@
 use super::convert::{pose_to_se3, quat_to_glam, quat_to_na, to_glam, to_na};
 use super::multibody::{multibody, multibody_mut, translation, Articulation};
 use super::{RapierError, RapierSim};
-use nalgebra::{DMatrix, DVector, Quaternion, UnitQuaternion, Vector3};
+use nalgebra::{DMatrix, DVector, UnitQuaternion, Vector3};
 use rapier3d_f64::math::Pose;
 use saffron_multibody::spatial::Se3;
 use saffron_multibody::{JointKind, Model};
@@ -160,7 +160,7 @@ impl RapierSim {
         q: &[f64],
         v: &[f64],
     ) -> Result<(Pose, rapier3d_f64::math::Vector, rapier3d_f64::math::Vector), RapierError> {
-        let quat = Quaternion::new(q[6], q[3], q[4], q[5]);
+        let quat = saffron_multibody::configuration::free_flyer_quaternion(q);
         if quat.norm() < 1e-12 {
             return Err(RapierError::NonFiniteInput {
                 quantity: "q[3..7] (base quaternion, zero)".into(),

@@ -71,7 +71,7 @@ pub fn random_state(
 
 /// Rotation of the base of a free-flyer configuration.
 pub fn base_rotation(q: &[f64]) -> Matrix3<f64> {
-    UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q[6], q[3], q[4], q[5]))
+    saffron_multibody::configuration::free_flyer_rotation(q)
         .to_rotation_matrix()
         .into_inner()
 }
@@ -135,7 +135,7 @@ pub struct RapierSchemeReference<'m> {
 impl<'m> RapierSchemeReference<'m> {
     pub fn new(model: &'m Model, q: &[f64], v: &[f64]) -> Self {
         let c = model.inertias[0].lever;
-        let r = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q[6], q[3], q[4], q[5]));
+        let r = saffron_multibody::configuration::free_flyer_rotation(q);
         let com = Vector3::new(q[0], q[1], q[2]) + r * c;
         RapierSchemeReference {
             model,

@@ -57,7 +57,6 @@ CRITERION = (
 class Scenario:
     path: Path
     urdf: Path
-    feet: List[str]
     sole: tuple
     duration: float
     dt: float
@@ -74,7 +73,6 @@ class Scenario:
         return Scenario(
             path=Path(path),
             urdf=(Path(path).parent / table["model"]).resolve(),
-            feet=list(robot["feet"]),
             sole=(float(robot["sole"]["length"]), float(robot["sole"]["width"])),
             duration=float(table.get("duration", 4.0)),
             dt=float(table.get("dt", 0.001)),

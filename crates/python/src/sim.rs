@@ -4,13 +4,13 @@
 use crate::arrays::{vector, vector_out};
 use crate::errors::{guard, require_file, value_error};
 use crate::model::PyModel;
-use crate::trial::controller_kind;
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use saffron_control::task_force::actuated_dofs;
 use saffron_multibody::Model;
+use saffron_sim::loop_controller::ControllerKind;
 use saffron_sim::rapier::{link_shapes_from_urdf, LinkShapeOptions, RapierSim};
 use saffron_sim::robustness::{perturbation, Trials, CRITERION};
 use saffron_sim::saff_run::run_saff;
@@ -305,6 +305,25 @@ fn run_scenario<'py>(py: Python<'py>, path: PathBuf) -> PyResult<Bound<'py, PyDi
 /// A whole-body run's configurations `q`, one per CSV row, flattened, and `nq`.
 type Configurations = Option<(Vec<f64>, usize)>;
 
+/// The controller kind named `name`, or the list of names in the error.
+pub(crate) fn controller_kind(name: &str) -> PyResult<ControllerKind> {
+    ControllerKind::parse(name).ok_or_else(|| {
+        let all: Vec<&str> = ControllerKind::ALL.iter().map(|k| k.name()).collect();
+        value_error(format!(
+            "controller: \"{name}\" is not one of {}",
+            all.join(", ")
+        ))
+    })
+}
+
+/// A trial's largest push (`--push`, m/s), refused unless finite and ≥ 0.
+pub(crate) fn check_push(push: f64) -> PyResult<()> {
+    if !push.is_finite() || push < 0.0 {
+        return Err(value_error(format!("push: {push} is not a speed ≥ 0")));
+    }
+    Ok(())
+}
+
 /// One trial of `saffron robustness`: the scenario's fall under `controller` with the
 /// ground dropping `drop` m and the random perturbation of trial `trial` from `seed` (the
 /// CLI's `--seed`, `--push`, `--duration`), judged by the CLI's criterion. Returns the
@@ -328,9 +347,7 @@ fn robustness_trial<'py>(
     if !drop.is_finite() || drop < 0.0 {
         return Err(value_error(format!("drop: {drop} is not a height ≥ 0")));
     }
-    if !push.is_finite() || push < 0.0 {
-        return Err(value_error(format!("push: {push} is not a speed ≥ 0")));
-    }
+    check_push(push)?;
     let mut base = WholeBodyScenario::load(&scenario).map_err(value_error)?;
     if let (Some(duration), Some((breaks_at, _))) = (duration, base.ground) {
         if !duration.is_finite() || duration <= breaks_at + 1.0 || duration > 3600.0 {
@@ -377,9 +394,7 @@ fn trial_initial_state<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     require_file(&scenario)?;
     let name = scenario.display().to_string();
-    if !push.is_finite() || push < 0.0 {
-        return Err(value_error(format!("push: {push} is not a speed ≥ 0")));
-    }
+    check_push(push)?;
     let mut base = WholeBodyScenario::load(&scenario).map_err(value_error)?;
     let (perturbed, state) = guard(|| {
         let nominal = setup(&base).map_err(|e| value_error(format!("{name}: {e}")))?;

@@ -4,11 +4,12 @@
 use crate::arrays::{vector, vector_out};
 use crate::errors::{guard, require_file, value_error};
 use crate::model::PyModel;
+use crate::sim::{check_push, controller_kind};
 use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::PyList;
 use saffron_multibody::{Data, Model};
-use saffron_sim::loop_controller::{ControllerKind, LoopController};
+use saffron_sim::loop_controller::LoopController;
 use saffron_sim::robustness::Trials;
 use saffron_sim::whole_body_run::{com_offset, setup};
 use saffron_sim::whole_body_scenario::WholeBodyScenario;
@@ -31,17 +32,6 @@ pub struct PyTrialController {
     v: Vec<f64>,
 }
 
-/// The controller kind named `name`, or the list of names in the error.
-pub fn controller_kind(name: &str) -> PyResult<ControllerKind> {
-    ControllerKind::parse(name).ok_or_else(|| {
-        let all: Vec<&str> = ControllerKind::ALL.iter().map(|k| k.name()).collect();
-        value_error(format!(
-            "controller: \"{name}\" is not one of {}",
-            all.join(", ")
-        ))
-    })
-}
-
 #[pymethods]
 impl PyTrialController {
     /// Builds trial `trial`'s controller of `scenario` (a whole-body scenario whose ground
@@ -60,9 +50,7 @@ impl PyTrialController {
     ) -> PyResult<PyTrialController> {
         require_file(&scenario)?;
         let kind = controller_kind(controller)?;
-        if !push.is_finite() || push < 0.0 {
-            return Err(value_error(format!("push: {push} is not a speed ≥ 0")));
-        }
+        check_push(push)?;
         let name = scenario.display().to_string();
         let base = WholeBodyScenario::load(&scenario).map_err(value_error)?;
         guard(|| {

@@ -2,7 +2,7 @@
 //! (Featherstone, *RBDA* Table 7.1, `FDab`), in body frames.
 
 use crate::check;
-use crate::data::Data;
+use crate::data::{Data, Pass};
 use crate::joint::MotionSubspace;
 use crate::kinematics::{parent_motion, update_placement};
 use crate::model::Model;
@@ -36,6 +36,7 @@ pub fn aba<'d>(
 /// Pass 1: twists, velocity-product accelerations `c_i = v_i × v_J` (kept in `data.a`),
 /// rigid-body inertias and bias forces `p_i = v_i ×* I_i v_i`.
 fn articulated_bodies_forward(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) {
+    data.begin_pass(q);
     for i in 0..model.njoints() {
         update_placement(model, data, i, q);
         let joint = &model.joints[i];
@@ -51,6 +52,10 @@ fn articulated_bodies_forward(model: &Model, data: &mut Data, q: &[f64], v: &[f6
         data.articulated_inertia[i] = inertia.matrix();
         data.articulated_bias[i] = v_i.cross_force(&inertia.mul_motion(&v_i)).to_vector();
     }
+    data.record(Pass::Placements);
+    // `data.a` holds the velocity-product terms `c_i`, not the bodies' accelerations.
+    data.record(Pass::Twists);
+    data.forget(Pass::Accelerations);
 }
 
 /// Pass 2: articulated inertias `I^A` and bias forces `p^A`, leaves to root.

@@ -2,7 +2,7 @@
 //! which names the algorithm, the argument and both sizes, is formatted only when the check
 //! fails, so a passing check allocates nothing. `#[track_caller]` reports the caller's line.
 
-use crate::data::Data;
+use crate::data::{Data, Pass};
 use crate::model::Model;
 
 /// `data` was built for a model of `model`'s sizes.
@@ -58,5 +58,17 @@ pub(crate) fn frame(algorithm: &str, model: &Model, data: &Data, frame_id: usize
         frame_id < frames,
         "{algorithm}: frame_id {frame_id} is out of range, the model has {} frames",
         model.frames.len()
+    );
+}
+
+/// `data` holds `pass`'s results (debug builds only: a missing prerequisite pass is a
+/// programming error, and release builds skip the check).
+#[track_caller]
+#[inline]
+pub(crate) fn holds(algorithm: &str, data: &Data, pass: Pass) {
+    debug_assert!(
+        data.holds(pass),
+        "{algorithm}: data does not hold {} for this configuration",
+        pass.describe()
     );
 }

@@ -8,7 +8,7 @@
 //! the diagonal), so every inner product runs over one contiguous slice; `D` is kept apart.
 
 use crate::check;
-use crate::data::Data;
+use crate::data::{Data, Pass};
 use crate::model::Model;
 
 /// Inner product with four independent partial sums, so the compiler can vectorize it.
@@ -41,6 +41,7 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 #[track_caller]
 pub fn decompose(model: &Model, data: &mut Data) {
     check::data("decompose", model, data);
+    check::holds("decompose", data, Pass::MassMatrix);
     let n = model.nv;
     let u = data.ltdl.as_mut_slice();
     let m = data.mass_matrix.as_slice();
@@ -61,6 +62,7 @@ pub fn decompose(model: &Model, data: &mut Data) {
             u[j * n + k] = u_jk;
         }
     }
+    data.record(Pass::Factorization);
 }
 
 /// Solves `M x = b` in place (`x` holds `b` on entry) with the factors of [`decompose`]:
@@ -73,6 +75,7 @@ pub fn decompose(model: &Model, data: &mut Data) {
 pub fn solve_in_place(model: &Model, data: &Data, x: &mut [f64]) {
     check::data("solve_in_place", model, data);
     check::tangent("solve_in_place", "x", model, x);
+    check::holds("solve_in_place", data, Pass::Factorization);
     let n = model.nv;
     forward_substitution(model, data, x, (0..n).rev());
     diagonal_and_back_substitution(model, data, x);
@@ -91,6 +94,7 @@ pub fn solve_in_place(model: &Model, data: &Data, x: &mut [f64]) {
 pub fn solve_in_place_on(model: &Model, data: &Data, x: &mut [f64], support: &[usize]) {
     check::data("solve_in_place_on", model, data);
     check::tangent("solve_in_place_on", "x", model, x);
+    check::holds("solve_in_place_on", data, Pass::Factorization);
     debug_assert!(
         support.windows(2).all(|w| w[0] < w[1]),
         "solve_in_place_on: support is not ascending"

@@ -1,7 +1,7 @@
 //! Centre of mass, its Jacobian and its bias acceleration, from subtree masses.
 
 use crate::check;
-use crate::data::Data;
+use crate::data::{Data, Pass};
 use crate::jacobian::compute_joint_jacobians;
 use crate::kinematics::{forward_kinematics_bias, forward_kinematics_positions};
 use crate::model::Model;
@@ -10,6 +10,7 @@ use nalgebra::{DVector, Matrix3xX, Vector3};
 /// Mass and first moment `Σ m c` (world) of every subtree, from `data.o_m_i`; returns the
 /// total mass.
 fn subtree_masses(model: &Model, data: &mut Data) -> f64 {
+    check::holds("subtree_masses", data, Pass::Placements);
     for i in 0..model.njoints() {
         let inertia = &model.inertias[i];
         data.subtree_mass[i] = inertia.mass;
@@ -35,6 +36,7 @@ fn subtree_masses(model: &Model, data: &mut Data) -> f64 {
     } else {
         Vector3::zeros()
     };
+    data.record(Pass::SubtreeMasses);
     total_mass
 }
 
@@ -75,6 +77,7 @@ pub fn com_jacobian<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> &'d Mat
 #[track_caller]
 pub fn com_jacobian_from_placements<'d>(model: &Model, data: &'d mut Data) -> &'d Matrix3xX<f64> {
     check::data("com_jacobian_from_placements", model, data);
+    check::holds("com_jacobian_from_placements", data, Pass::JointJacobians);
     let mass = subtree_masses(model, data);
     for k in 0..model.nv {
         let body = model.dof_joint[k];
@@ -102,6 +105,8 @@ pub fn com_jacobian_from_placements<'d>(model: &Model, data: &'d mut Data) -> &'
 #[track_caller]
 pub fn gravity_torques_from_subtrees<'d>(model: &Model, data: &'d mut Data) -> &'d DVector<f64> {
     check::data("gravity_torques_from_subtrees", model, data);
+    check::holds("gravity_torques_from_subtrees", data, Pass::JointJacobians);
+    check::holds("gravity_torques_from_subtrees", data, Pass::SubtreeMasses);
     let g = model.gravity;
     for k in 0..model.nv {
         let body = model.dof_joint[k];

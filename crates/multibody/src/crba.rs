@@ -5,7 +5,7 @@
 //! entries of ancestor pairs are visited (branch-induced sparsity).
 
 use crate::check;
-use crate::data::Data;
+use crate::data::{Data, Pass};
 use crate::jacobian::joint_column;
 use crate::jacobian::update_joint_columns;
 use crate::kinematics::update_placement;
@@ -23,6 +23,7 @@ use nalgebra::DMatrix;
 pub fn composite_inertias(model: &Model, data: &mut Data, q: &[f64]) {
     check::data("composite_inertias", model, data);
     check::configuration("composite_inertias", "q", model, q);
+    data.begin_pass(q);
     for i in 0..model.njoints() {
         update_placement(model, data, i, q);
         update_joint_columns(model, data, i);
@@ -34,6 +35,8 @@ pub fn composite_inertias(model: &Model, data: &mut Data, q: &[f64]) {
             data.ycrb[p] += child;
         }
     }
+    data.record(Pass::Placements);
+    data.record(Pass::JointJacobians);
 }
 
 /// Joint-space inertia matrix `M(q)` (full, symmetric) in `data.mass_matrix`.
@@ -57,5 +60,7 @@ pub fn crba<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> &'d DMatrix<f64
             data.mass_matrix[(k, j)] = m_jk;
         }
     }
+    // The factors of an earlier mass matrix of this configuration are those of this one.
+    data.record(Pass::MassMatrix);
     &data.mass_matrix
 }

@@ -8,6 +8,53 @@ use nalgebra::{DMatrix, DVector, Matrix3xX, Matrix6, Matrix6xX, Vector3, Vector6
 /// The name [`ShapeMismatch::what`] gives the number of frames.
 pub(crate) const FRAMES: &str = "frames.len()";
 
+/// A result that a [`Data`] holds once one of the algorithms' passes has computed it, for the
+/// configuration of that pass ([`Data::holds`]). A pass that places the bodies for another
+/// configuration drops every result; one for the same configuration (bit for bit) keeps them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Pass {
+    /// `li_m_i`, `o_m_i`: every forward pass over the joints.
+    Placements,
+    /// `joint_jacobian`: [`crate::compute_joint_jacobians`], [`crate::crba()`],
+    /// [`crate::crba::composite_inertias`], [`crate::centroidal_momentum_matrix`].
+    JointJacobians,
+    /// `o_m_f`: [`crate::update_frame_placements`].
+    FramePlacements,
+    /// `v`, body twists of the last pass that took a velocity: forward kinematics, the RNEA
+    /// with a velocity, the ABA, or [`crate::kinematics::set_at_rest`].
+    Twists,
+    /// `a`, body accelerations with the twists above (`J̇ v` for [`crate::forward_kinematics_bias`]).
+    Accelerations,
+    /// `mass_matrix` (and `ycrb`): [`crate::crba()`].
+    MassMatrix,
+    /// The `U D Uᵀ` factors of `mass_matrix`: [`crate::cholesky::decompose`].
+    Factorization,
+    /// `subtree_mass`, `subtree_moment`, `com`: the centre-of-mass functions.
+    SubtreeMasses,
+}
+
+impl Pass {
+    const fn bit(self) -> u16 {
+        1 << self as u16
+    }
+
+    /// What the pass computes, for messages.
+    pub fn describe(self) -> &'static str {
+        match self {
+            Pass::Placements => {
+                "the placements (run a forward pass such as forward_kinematics_positions)"
+            }
+            Pass::JointJacobians => "the joint Jacobians (run compute_joint_jacobians or crba)",
+            Pass::FramePlacements => "the frame placements (run update_frame_placements)",
+            Pass::Twists => "the body twists (run forward_kinematics_bias)",
+            Pass::Accelerations => "the body accelerations (run forward_kinematics_bias)",
+            Pass::MassMatrix => "the mass matrix (run crba)",
+            Pass::Factorization => "the factorization of the mass matrix (run cholesky::decompose)",
+            Pass::SubtreeMasses => "the subtree masses (run center_of_mass or com_jacobian)",
+        }
+    }
+}
+
 /// The sizes of a model that fix the sizes of a [`Data`]'s buffers.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 struct Shape {
@@ -35,6 +82,12 @@ impl Shape {
 /// joints and of frames); every algorithm checks them against the model it is given and
 /// panics on a mismatch ([`Data::check_shape`] says so without panicking). A model changed
 /// after `Data::new` — a frame added with [`Model::add_frame`] — needs a new `Data`.
+///
+/// A `Data` also records which results it holds ([`Pass`], [`Data::holds`]): functions that
+/// read an earlier pass's results (frame Jacobians, velocities and bias accelerations, solves
+/// with the factorization, gravity from the subtree masses) `debug_assert!` that it ran for
+/// the current configuration. Writing the public fields by hand bypasses that record: call
+/// [`Data::forget_passes`] after doing so.
 #[derive(Clone, Debug)]
 pub struct Data {
     /// Placement of each joint frame in its parent body (`liMi`).
@@ -87,6 +140,10 @@ pub struct Data {
     pub(crate) ltdl_scratch: Vec<f64>,
     /// The sizes of the model this `Data` was built for.
     shape: Shape,
+    /// The [`Pass`]es held, one bit each, for `configuration`.
+    passes: u16,
+    /// The configuration of the last pass over the placements (meaningful once `passes ≠ 0`).
+    configuration: Vec<f64>,
 }
 
 impl Data {
@@ -124,7 +181,45 @@ impl Data {
             ltdl_diagonal: vec![0.0; nv],
             ltdl_scratch: vec![0.0; nv],
             shape: Shape::of(model),
+            passes: 0,
+            configuration: vec![0.0; model.nq],
         }
+    }
+
+    /// Whether this `Data` holds `pass`'s results for the configuration of its last pass over
+    /// the placements.
+    pub fn holds(&self, pass: Pass) -> bool {
+        self.passes & pass.bit() != 0
+    }
+
+    /// Drops the record of every pass (after writing the public fields by hand).
+    pub fn forget_passes(&mut self) {
+        self.passes = 0;
+    }
+
+    /// Starts a pass over the placements for `q`: the results held stay if they are for `q`
+    /// (bit for bit), else they are dropped. Allocates nothing.
+    pub(crate) fn begin_pass(&mut self, q: &[f64]) {
+        let same = self.holds(Pass::Placements)
+            && self
+                .configuration
+                .iter()
+                .zip(q)
+                .all(|(a, b)| a.to_bits() == b.to_bits());
+        if !same {
+            self.configuration.copy_from_slice(q);
+            self.passes = 0;
+        }
+    }
+
+    /// Records that `pass`'s results are now held.
+    pub(crate) fn record(&mut self, pass: Pass) {
+        self.passes |= pass.bit();
+    }
+
+    /// Records that `pass`'s results were overwritten.
+    pub(crate) fn forget(&mut self, pass: Pass) {
+        self.passes &= !pass.bit();
     }
 
     /// `Ok` when `model` has the sizes of the model this `Data` was built for; otherwise the

@@ -2,7 +2,7 @@
 //! origin with world-aligned axes (Pinocchio's `LOCAL_WORLD_ALIGNED`).
 
 use crate::check;
-use crate::data::Data;
+use crate::data::{Data, Pass};
 use crate::joint::MotionSubspace;
 use crate::kinematics::{frame_placement, update_placement};
 use crate::model::Model;
@@ -51,10 +51,13 @@ pub(crate) fn update_joint_columns(model: &Model, data: &mut Data, i: usize) {
 pub fn compute_joint_jacobians(model: &Model, data: &mut Data, q: &[f64]) {
     check::data("compute_joint_jacobians", model, data);
     check::configuration("compute_joint_jacobians", "q", model, q);
+    data.begin_pass(q);
     for i in 0..model.njoints() {
         update_placement(model, data, i, q);
         update_joint_columns(model, data, i);
     }
+    data.record(Pass::Placements);
+    data.record(Pass::JointJacobians);
 }
 
 /// World-frame motion subspace column of DoF `k` as a twist.
@@ -85,6 +88,7 @@ pub fn frame_jacobian(model: &Model, data: &Data, frame_id: usize, out: &mut Mat
     check::data("frame_jacobian", model, data);
     check::frame("frame_jacobian", model, data, frame_id);
     check::columns("frame_jacobian", "out", model, out.ncols());
+    check::holds("frame_jacobian", data, Pass::JointJacobians);
     out.as_mut_slice().fill(0.0);
     let frame = &model.frames[frame_id];
     let Some(body) = frame.body else { return };
@@ -131,6 +135,8 @@ pub fn compute_frame_jacobian(
 pub fn frame_velocity(model: &Model, data: &Data, frame_id: usize) -> Vector6<f64> {
     check::data("frame_velocity", model, data);
     check::frame("frame_velocity", model, data, frame_id);
+    check::holds("frame_velocity", data, Pass::Placements);
+    check::holds("frame_velocity", data, Pass::Twists);
     let frame = &model.frames[frame_id];
     let Some(body) = frame.body else {
         return Vector6::zeros();
@@ -153,6 +159,8 @@ pub fn frame_velocity(model: &Model, data: &Data, frame_id: usize) -> Vector6<f6
 pub fn frame_bias_acceleration(model: &Model, data: &Data, frame_id: usize) -> Vector6<f64> {
     check::data("frame_bias_acceleration", model, data);
     check::frame("frame_bias_acceleration", model, data, frame_id);
+    check::holds("frame_bias_acceleration", data, Pass::Placements);
+    check::holds("frame_bias_acceleration", data, Pass::Accelerations);
     let frame = &model.frames[frame_id];
     let Some(body) = frame.body else {
         return Vector6::zeros();

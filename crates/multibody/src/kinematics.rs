@@ -2,7 +2,7 @@
 //! over the tree (Featherstone, *RBDA* §4.1).
 
 use crate::check;
-use crate::data::Data;
+use crate::data::{Data, Pass};
 use crate::model::Model;
 use crate::spatial::{Motion, Se3};
 
@@ -37,9 +37,11 @@ pub(crate) fn parent_motion(values: &[Motion], parent: Option<usize>, world: Mot
 pub fn forward_kinematics_positions(model: &Model, data: &mut Data, q: &[f64]) {
     check::data("forward_kinematics_positions", model, data);
     check::configuration("forward_kinematics_positions", "q", model, q);
+    data.begin_pass(q);
     for i in 0..model.njoints() {
         update_placement(model, data, i, q);
     }
+    data.record(Pass::Placements);
 }
 
 /// Placements, twists `v_i` and accelerations `a_i` (body frames, no gravity) of every body.
@@ -77,6 +79,7 @@ fn forward_kinematics_impl(
     v: &[f64],
     a: Option<&[f64]>,
 ) {
+    data.begin_pass(q);
     for i in 0..model.njoints() {
         update_placement(model, data, i, q);
         let joint = &model.joints[i];
@@ -92,6 +95,23 @@ fn forward_kinematics_impl(
         data.v[i] = v_i;
         data.a[i] = a_i;
     }
+    data.record(Pass::Placements);
+    data.record(Pass::Twists);
+    data.record(Pass::Accelerations);
+}
+
+/// The body twists and bias accelerations of the robot at rest (`v = 0`): all zero, without a
+/// pass over the joints (what [`forward_kinematics_bias`] computes for `v = 0`).
+///
+/// # Panics
+/// If `data` was not built for a model of `model`'s sizes ([`Data::new`]).
+#[track_caller]
+pub fn set_at_rest(model: &Model, data: &mut Data) {
+    check::data("set_at_rest", model, data);
+    data.v.fill(Motion::zero());
+    data.a.fill(Motion::zero());
+    data.record(Pass::Twists);
+    data.record(Pass::Accelerations);
 }
 
 /// Placement of every frame in the world from the body placements `data.o_m_i`.
@@ -102,9 +122,11 @@ fn forward_kinematics_impl(
 #[track_caller]
 pub fn update_frame_placements(model: &Model, data: &mut Data) {
     check::data("update_frame_placements", model, data);
+    check::holds("update_frame_placements", data, Pass::Placements);
     for (f, frame) in model.frames.iter().enumerate() {
         data.o_m_f[f] = frame_placement(data, frame.body, &frame.placement);
     }
+    data.record(Pass::FramePlacements);
 }
 
 #[inline]
@@ -122,6 +144,7 @@ pub(crate) fn frame_placement(data: &Data, body: Option<usize>, placement: &Se3)
 #[track_caller]
 pub fn kinetic_energy(model: &Model, data: &Data) -> f64 {
     check::data("kinetic_energy", model, data);
+    check::holds("kinetic_energy", data, Pass::Twists);
     model
         .inertias
         .iter()

@@ -47,7 +47,7 @@ pub use aba::aba;
 pub use centroidal::centroidal_momentum_matrix;
 pub use com::{center_of_mass, com_bias_acceleration, com_jacobian};
 pub use crba::crba;
-pub use data::Data;
+pub use data::{Data, Pass};
 pub use error::{LoadWarning, ModelError, ShapeMismatch, StateError};
 pub use integrate::integrate;
 pub use jacobian::{

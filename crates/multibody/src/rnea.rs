@@ -2,7 +2,7 @@
 //! (Featherstone, *RBDA* Table 5.1, algorithm `ID`).
 
 use crate::check;
-use crate::data::Data;
+use crate::data::{Data, Pass};
 use crate::kinematics::{parent_motion, update_placement};
 use crate::model::Model;
 use crate::spatial::Motion;
@@ -70,6 +70,7 @@ pub(crate) fn world_acceleration(model: &Model) -> Motion {
 
 fn rnea_impl(model: &Model, data: &mut Data, q: &[f64], v: Option<&[f64]>, a: Option<&[f64]>) {
     let a_world = world_acceleration(model);
+    data.begin_pass(q);
     // Forward pass: twists, accelerations and the force each body needs.
     for i in 0..model.njoints() {
         update_placement(model, data, i, q);
@@ -95,6 +96,14 @@ fn rnea_impl(model: &Model, data: &mut Data, q: &[f64], v: Option<&[f64]>, a: Op
         data.v[i] = v_i;
         data.a_gf[i] = a_i;
     }
+    data.record(Pass::Placements);
+    // `data.v` now holds the twists for `v` (zero without one); `data.a` is not written and
+    // no longer goes with them.
+    match v {
+        Some(_) => data.record(Pass::Twists),
+        None => data.forget(Pass::Twists),
+    }
+    data.forget(Pass::Accelerations);
     // Backward pass: project onto the joint, pass the rest to the parent.
     for i in (0..model.njoints()).rev() {
         let joint = &model.joints[i];

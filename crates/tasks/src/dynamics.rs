@@ -1,7 +1,6 @@
 //! One pass of the multibody algorithms that every task reads.
 
 use nalgebra::Vector3;
-use saffron_multibody::spatial::Motion;
 use saffron_multibody::{self as mb, cholesky, Data, Model};
 
 /// Computes, for the state `(q, v)`, everything tasks read from `data`: `M` and its sparse
@@ -26,8 +25,7 @@ pub fn update_dynamics(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) {
         mb::gravity_torques(model, data, q);
     }
     if at_rest {
-        data.v.fill(Motion::zero());
-        data.a.fill(Motion::zero());
+        mb::kinematics::set_at_rest(model, data);
         data.com_bias_acceleration = Vector3::zeros();
     } else {
         mb::com_bias_acceleration(model, data, q, v);

@@ -1,7 +1,7 @@
 //! Task coordinates: `x`, `J` and `J̇v` of the paper's tasks (Sec. IV), for any model.
 
 use nalgebra::{DMatrix, DVector, Dyn, Matrix, Matrix6xX, RawStorage, Vector3, Vector6, U3};
-use saffron_multibody::{self as mb, Data, JointKind, Model};
+use saffron_multibody::{self as mb, Data, JointKind, Model, Pass};
 use thiserror::Error;
 
 /// What a task controls.
@@ -350,6 +350,16 @@ impl Task {
         v: &[f64],
         state: &mut TaskState,
     ) {
+        debug_assert!(
+            [
+                Pass::FramePlacements,
+                Pass::SubtreeMasses,
+                Pass::Accelerations
+            ]
+            .into_iter()
+            .all(|pass| data.holds(pass)),
+            "Task::update_kinematics: data is not prepared by update_dynamics for this state"
+        );
         state.x.as_mut_slice().fill(0.0);
         state.bias.as_mut_slice().fill(0.0);
         state.jacobian.as_mut_slice().fill(0.0);

@@ -10,6 +10,7 @@ mod checks;
 pub mod consistent_feedback;
 pub mod contact_detection;
 pub mod contact_wrench;
+mod error;
 pub mod inverse_dynamics;
 pub mod reference;
 pub mod saff;

@@ -121,7 +121,7 @@ impl WholeBodyController {
         }
     }
 
-    /// Index of `task` in [`Self::controller`]'s tasks, or why it has none.
+    /// Index of `task` in the controller's tasks, or why it has none.
     pub fn task_index(&self, task: WholeBodyTask) -> Result<usize, ReferenceError> {
         let (feet, tasks) = (self.feet(), self.controller.tasks.len());
         let absolute = self.kind == WholeBodyKind::AbsoluteCom;

@@ -19,22 +19,23 @@
 //! torques `Sᵀ`-part of `Jᵀ (D x̃̇ + K x̃)` next to an estimated gravity allocation (what whole-body
 //! RCF on an articulated robot needs; see [`Feedback::Passive`]).
 
+mod allocation_rows;
+
+pub use crate::error::ControlError;
+
 use crate::checks::{check_finite_inputs, check_sizes, check_task_gains};
 use crate::consistent_feedback::ConsistentFeedback;
 use crate::contact_wrench::LINEAR_ROWS;
 use crate::saturation::{add_saturated, serial_chains, Saturation};
+use allocation_rows::{contact_frame_count, same_support_runs};
 use nalgebra::{DMatrix, DVector};
-use saffron_multibody::{Data, JointKind, Model, ShapeMismatch};
+use saffron_multibody::{Data, JointKind, Model};
 use saffron_qp::{Allocator, QpData, QpSettings, QpShape, QpStatus};
 use saffron_tasks::mptc::{
-    add_combination, desired_task_force, feedback_task_force, feedforward_task_force,
-    gathered_dots, lyapunov, update_task_dynamics,
+    desired_task_force, feedback_task_force, feedforward_task_force, lyapunov, update_task_dynamics,
 };
-use saffron_tasks::{
-    update_dynamics, Task, TaskError, TaskGains, TaskKind, TaskReference, TaskState,
-};
+use saffron_tasks::{update_dynamics, Task, TaskGains, TaskReference, TaskState};
 use std::time::Instant;
-use thiserror::Error;
 
 /// How contact wrenches enter the estimated task forces.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -86,60 +87,6 @@ pub enum Feedback {
     /// (eq. 18) while the contacts hold, eq. (57) on SAFF, and a positive gain in flight for
     /// coordinates of the joints alone ([`crate::consistent_feedback`]).
     Consistent,
-}
-
-/// Why a controller could not be built or could not compute a cycle.
-#[derive(Debug, Error, PartialEq)]
-pub enum ControlError {
-    /// A task (named by [`Task::describe`]) failed.
-    #[error("task {task}: {source}")]
-    Task { task: String, source: TaskError },
-    /// The planned contacts (named by [`Task::describe`]) failed.
-    #[error("{contact}: {source}")]
-    Contact { contact: String, source: TaskError },
-    /// A foot, trunk or joint name the model does not have, when a controller is built.
-    #[error(transparent)]
-    UnknownName(TaskError),
-    #[error("a whole-body controller needs at least one foot (none given)")]
-    NoFeet,
-    #[error("the task forces do not determine the inputs (singular allocation)")]
-    SingularAllocation,
-    #[error("expected {expected} references, got {got}")]
-    References { expected: usize, got: usize },
-    #[error("{0} is not finite")]
-    NonFiniteInput(String),
-    #[error("the sampled closed loop is unstable at the lowest gain caps (spectral radius {flight:.3} in flight, {stance:.3} in stance)")]
-    UnstableSampledLoop { flight: f64, stance: f64 },
-    #[error("the torque of DoF {dof} came out non-finite from a finite state and references")]
-    NonFiniteTorque { dof: usize },
-    #[error("{what}: expected {expected} values, got {got}")]
-    WrongLength {
-        what: &'static str,
-        expected: usize,
-        got: usize,
-    },
-    /// The `Data` passed was built for a model of other sizes.
-    #[error(transparent)]
-    Data(#[from] ShapeMismatch),
-    #[error("the model has nv = {got}, the controller was built for a model with nv = {expected}")]
-    ModelMismatch { expected: usize, got: usize },
-    #[error("dt = {dt} s: the control period must be finite and positive")]
-    BadPeriod { dt: f64 },
-    #[error("gain {name} = {value} is not finite")]
-    NonFiniteGain { name: String, value: f64 },
-    #[error("task {task}: {what} has {got} values, the task has {expected} rows")]
-    GainLength {
-        task: String,
-        what: &'static str,
-        expected: usize,
-        got: usize,
-    },
-    #[error("the active contacts are not independent (J_c M⁻¹ J_cᵀ is singular)")]
-    SingularContacts,
-    #[error("the tasks of the consistent feedback are not controllable with the planned contacts held (Φ_s is singular)")]
-    SingularStanceTasks,
-    #[error("joints that move no mass make the task inertia singular: {}; lock them (a scenario's [robot] locked_joints)", joints.join(", "))]
-    MasslessJoints { joints: Vec<String> },
 }
 
 /// DoFs driven by joint torques: every joint but a free-flyer root and joints whose URDF effort
@@ -432,7 +379,7 @@ impl TaskForceController {
     }
 
     /// One control cycle at `(q, v)`: returns the commanded joint torques `τ_j` (one per
-    /// actuated DoF, in [`Self::actuated`] order).
+    /// actuated DoF, in [`Self::actuated_dofs`] order).
     ///
     /// # Errors
     /// Before any work, without allocating: [`ControlError::References`] if `references` does
@@ -561,46 +508,6 @@ impl TaskForceController {
         }
     }
 
-    /// Fills `A` and `c` of `f_est = A u + c`, row by row of the stacked task forces.
-    fn assemble_allocation(&mut self) {
-        let nu = self.a_t.nrows();
-        let mut col = 0;
-        for contact in &self.contact_states {
-            let nv = contact.pinv_t.nrows();
-            for s in 0..contact.x.len() {
-                let t_cs = &contact.pinv_t.as_slice()[s * nv..(s + 1) * nv];
-                for (i, &dof) in self.actuated.iter().enumerate() {
-                    self.contact_b_t[(i, col)] = t_cs[dof];
-                }
-                col += 1;
-            }
-        }
-        let mut row = 0;
-        for state in &self.task_states {
-            for r in 0..state.x.len() {
-                contact_coupling(
-                    state,
-                    r,
-                    &self.contact_states,
-                    (&self.contact_supports, &self.contact_runs),
-                    &mut self.row_contact,
-                );
-                let column = &mut self.a_t.as_mut_slice()[row * nu..(row + 1) * nu];
-                self.c[row] = fill_row(
-                    self.allocation,
-                    &self.actuated,
-                    state,
-                    r,
-                    &self.contact_states,
-                    &self.contact_b_t,
-                    &self.row_contact,
-                    column,
-                );
-                row += 1;
-            }
-        }
-    }
-
     /// The allocation QP: `min Σ w ‖A u − (f_des − c)‖² + ε ‖u‖²` under the constraints; its
     /// closed-form optimum when that is feasible (exact), clarabel otherwise.
     fn solve(&mut self) -> Result<(), ControlError> {
@@ -618,31 +525,6 @@ impl TaskForceController {
         }
     }
 
-    /// The contact wrench cones ([`crate::contact_wrench`]) on the estimated contact wrenches
-    /// `w = w₀ + B τ_j` (`w₀ = T_c h − Λ_c J̇_c v`, `B = −T_c Sᵀ`), each rotated into its
-    /// contact frame.
-    fn assemble_contact_constraints(&mut self, data: &Data) {
-        let Some(limits) = self.settings.contact else {
-            return;
-        };
-        let Some(contact) = self.contact_states.first() else {
-            return;
-        };
-        let Some(TaskKind::FrameMotions { frames }) = self.contacts.first().map(|t| &t.kind) else {
-            return;
-        };
-        let d = &mut self.qp_data;
-        for (i, &frame) in frames.iter().enumerate() {
-            // Component `k` of contact i's world-aligned wrench: on actuated τ_col, offset.
-            let world = |k: usize, column: Option<usize>| match column {
-                Some(col) => -contact.pinv[(6 * i + k, self.actuated[col])],
-                None => contact.nonlinear_force[6 * i + k],
-            };
-            let rotation = &data.o_m_f[frame].rotation;
-            limits.write_rows(d, i, self.actuated.len(), rotation, world);
-        }
-    }
-
     /// Sum of the tasks' Lyapunov functions (eq. 14) at the last cycle's state.
     pub fn lyapunov(&self, references: &[TaskReference]) -> f64 {
         self.tasks
@@ -651,116 +533,5 @@ impl TaskForceController {
             .zip(references)
             .map(|(((_, gains), state), reference)| lyapunov(state, gains, reference))
             .sum()
-    }
-}
-
-/// For each stacked contact row, how many rows from it on (itself included, at most four,
-/// within its contact) have the same support.
-fn same_support_runs(contacts: &[Task], supports: &[Vec<usize>]) -> Vec<usize> {
-    let mut runs = Vec::with_capacity(supports.len());
-    let mut row0 = 0;
-    for contact in contacts {
-        let rows = &supports[row0..row0 + contact.dim()];
-        for (s, support) in rows.iter().enumerate() {
-            let same = rows[s..].iter().take(4).take_while(|o| *o == support);
-            runs.push(same.count());
-        }
-        row0 += contact.dim();
-    }
-    runs
-}
-
-/// Number of 6D contact frames among the planned contacts.
-fn contact_frame_count(contacts: &[Task]) -> usize {
-    contacts
-        .iter()
-        .map(|t| match &t.kind {
-            TaskKind::FrameMotions { frames } => frames.len(),
-            _ => 0,
-        })
-        .sum()
-}
-
-/// `T_k J_cᵀ` for row `r` of task `k`, over all contacts: one inner product per contact row,
-/// over that row's support (`supports`, stacked like the rows) only — the terms left out are
-/// products with structural zeros of `J_c`, so each sum is the full one's. Consecutive rows
-/// with the same support (the six rows of a frame) are summed together, up to four at a time.
-fn contact_coupling(
-    state: &TaskState,
-    r: usize,
-    contacts: &[TaskState],
-    (supports, runs): (&[Vec<usize>], &[usize]),
-    out: &mut DVector<f64>,
-) {
-    let nv = state.pinv_t.nrows();
-    let t = &state.pinv_t.as_slice()[r * nv..(r + 1) * nv];
-    let mut row0 = 0;
-    for contact in contacts {
-        let rows = contact.jacobian_t.as_slice();
-        let mut s = 0;
-        while s < contact.x.len() {
-            let support = &supports[row0 + s];
-            let same = runs[row0 + s];
-            let row = |k: usize| &rows[(s + k) * nv..(s + k + 1) * nv];
-            let out = &mut out.as_mut_slice()[row0 + s..];
-            match same {
-                4 => out[..4].copy_from_slice(&gathered_dots(
-                    t,
-                    [row(0), row(1), row(2), row(3)],
-                    support,
-                )),
-                2 | 3 => out[..2].copy_from_slice(&gathered_dots(t, [row(0), row(1)], support)),
-                _ => out[..1].copy_from_slice(&gathered_dots(t, [row(0)], support)),
-            }
-            s += match same {
-                4 => 4,
-                2 | 3 => 2,
-                _ => 1,
-            };
-        }
-        row0 += contact.x.len();
-    }
-}
-
-/// Row `r` of a task's block of `A` (written into `column`, a column of `Aᵀ`); returns that
-/// row's offset `c`.
-#[allow(clippy::too_many_arguments)]
-fn fill_row(
-    allocation: Allocation,
-    actuated: &[usize],
-    state: &TaskState,
-    r: usize,
-    contacts: &[TaskState],
-    contact_b_t: &DMatrix<f64>,
-    coupling: &DVector<f64>,
-    column: &mut [f64],
-) -> f64 {
-    let nv = state.pinv_t.nrows();
-    let t = &state.pinv_t.as_slice()[r * nv..(r + 1) * nv];
-    for (a, &dof) in column.iter_mut().zip(actuated) {
-        *a = t[dof];
-    }
-    match allocation {
-        Allocation::ContactEstimate => {
-            // A = T_k Sᵀ − (T_k J_cᵀ) T_c Sᵀ,  c = (T_k J_cᵀ) (T_c h − Λ_c J̇_c v).
-            let mut offset = 0.0;
-            let nonlinear = contacts.iter().flat_map(|c| c.nonlinear_force.iter());
-            for (&weight, &h_s) in coupling.iter().zip(nonlinear) {
-                offset += weight * h_s;
-            }
-            let na = actuated.len();
-            add_combination(
-                &mut column[..na],
-                -1.0,
-                coupling.as_slice(),
-                contact_b_t.as_slice(),
-            );
-            offset
-        }
-        Allocation::PseudoControl => {
-            // A = T_k [Sᵀ  J_cᵀ],  c = 0.
-            column[actuated.len()..].copy_from_slice(coupling.as_slice());
-            0.0
-        }
     }
 }

@@ -20,6 +20,59 @@ fn quantile(sorted: &[f64], p: f64) -> f64 {
     sorted[((sorted.len() - 1) as f64 * p).round() as usize]
 }
 
+/// How long after the first touchdown that follows the flight the cycles count as the impact, s.
+const IMPACT_WINDOW: f64 = 0.05;
+
+/// The phase of each replayed state: `0` double support before the ground breaks, `1` flight
+/// (no foot touches after the break), `2` impact (the first [`IMPACT_WINDOW`] after the first
+/// touchdown that follows the flight), `3` anything else (standing again, one foot down).
+fn phases(
+    rows: &[saffron_sim::whole_body_run::WholeBodyRow],
+    breaks_at: Option<f64>,
+) -> Vec<usize> {
+    let mut touchdown: Option<f64> = None;
+    let mut airborne = false;
+    rows.iter()
+        .map(|row| match breaks_at {
+            Some(b) if row.t >= b => {
+                if row.feet_in_contact == 0 {
+                    airborne = true;
+                    return 1;
+                }
+                if airborne && touchdown.is_none() {
+                    touchdown = Some(row.t);
+                }
+                match touchdown {
+                    Some(t0) if row.t < t0 + IMPACT_WINDOW => 2,
+                    _ => 3,
+                }
+            }
+            _ if row.feet_in_contact >= 2 => 0,
+            _ => 3,
+        })
+        .collect()
+}
+
+/// Median, p99 and count of the cycles of each phase (see [`phases`]; the last, "other", is
+/// left out), `null` for a phase the run never entered.
+fn phase_summary(by_phase: &[Vec<f64>; 4], round2: impl Fn(f64) -> f64) -> serde_json::Value {
+    let names = ["double_support", "flight", "impact"];
+    let mut out = serde_json::Map::new();
+    for (name, cycles) in names.iter().zip(by_phase) {
+        let value = if cycles.is_empty() {
+            serde_json::Value::Null
+        } else {
+            json!({
+                "median_us": round2(quantile(cycles, 0.5)),
+                "p99_us": round2(quantile(cycles, 0.99)),
+                "cycles": cycles.len(),
+            })
+        };
+        out.insert(name.to_string(), value);
+    }
+    serde_json::Value::Object(out)
+}
+
 /// `computeAllTerms` median (µs) from the Pinocchio benchmark binary, on a free-flyer URDF.
 fn pinocchio_all_terms_us(binary: &Path, urdf: &Path) -> Result<f64, String> {
     let out = Command::new(binary)
@@ -78,10 +131,12 @@ pub fn run(
         .controller(&scenario, kind, &mut data)
         .map_err(|e| format!("{name}: {e}"))?;
     let mut cycles = Vec::with_capacity(states.len() * rounds);
+    let phase_of = phases(&run.rows, scenario.ground.map(|(breaks_at, _)| breaks_at));
+    let mut by_phase = [Vec::new(), Vec::new(), Vec::new(), Vec::new()];
     let mut phases = [Vec::new(), Vec::new(), Vec::new()];
     let mut paths = [0usize; 3];
     for round in 0..=rounds {
-        for (t, q, v) in &states {
+        for (index, (t, q, v)) in states.iter().enumerate() {
             let offset = com_offset(&scenario, *t);
             let start = Instant::now();
             let result = controller.compute(model, &mut data, q.as_slice(), v.as_slice(), offset);
@@ -99,13 +154,16 @@ pub fn run(
             }
             let timings = controller.task_force().timings();
             cycles.push(ns / 1000.0);
+            if let Some(&phase) = phase_of.get(index) {
+                by_phase[phase].push(ns / 1000.0);
+            }
             phases[0].push(timings.dynamics_ns / 1000.0);
             phases[1].push(timings.tasks_ns / 1000.0);
             phases[2].push(timings.qp_ns / 1000.0);
         }
     }
     cycles.sort_by(f64::total_cmp);
-    for p in &mut phases {
+    for p in phases.iter_mut().chain(by_phase.iter_mut()) {
         p.sort_by(f64::total_cmp);
     }
     let round2 = |x: f64| (x * 100.0).round() / 100.0;
@@ -138,6 +196,7 @@ pub fn run(
             "qp": round2(quantile(&phases[2], 0.99)),
         },
         "qp_paths": { "closed_form": paths[0], "clarabel": paths[1], "failed": paths[2] },
+        "cycle_by_phase": phase_summary(&by_phase, round2),
         "simulation": {
             "substeps": scenario.substeps,
             "rapier_step_median_us": sim_median,
@@ -158,6 +217,17 @@ pub fn run(
         states.len()
     );
     text += &format!("cycle median {median} µs, p99 {p99} µs\n");
+    for (name, phase) in out["cycle_by_phase"].as_object().into_iter().flatten() {
+        if let Some(phase) = phase.as_object() {
+            text += &format!(
+                "  {}: median {} µs, p99 {} µs over {} cycles\n",
+                name.replace('_', " "),
+                phase["median_us"],
+                phase["p99_us"],
+                phase["cycles"]
+            );
+        }
+    }
     text += &format!(
         "median dynamics {} µs, tasks {} µs, qp {} µs\n",
         out["breakdown_median_us"]["dynamics"],

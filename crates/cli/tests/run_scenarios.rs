@@ -545,6 +545,10 @@ fn controller_bench_reports_cycle_times_and_paths_as_json() {
             "{phase}: {v}"
         );
     }
+    // The sine never leaves the ground: every cycle is double support.
+    let by_phase = &v["cycle_by_phase"];
+    assert_eq!(by_phase["double_support"]["cycles"], 4001, "{by_phase}");
+    assert!(by_phase["flight"].is_null() && by_phase["impact"].is_null(), "{by_phase}");
     let paths = &v["qp_paths"];
     let total: u64 = ["closed_form", "clarabel", "failed"]
         .iter()
@@ -560,4 +564,32 @@ fn controller_bench_reports_cycle_times_and_paths_as_json() {
     );
     let rtf = sim["closed_loop_real_time_factor"].as_f64().unwrap();
     assert!(rtf > 0.0 && rtf.is_finite(), "{sim}");
+}
+
+#[test]
+fn controller_bench_splits_a_fall_into_double_support_flight_and_impact() {
+    let out = saffron(&[
+        "bench",
+        &repo("scenarios/biped_fall.toml"),
+        "--json",
+        "--rounds",
+        "1",
+    ]);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let by_phase = &v["cycle_by_phase"];
+    // The ground breaks at 1 s (1000 states of 1 ms before it); the impact is the first 50 ms
+    // after the touchdown that ends the flight.
+    assert_eq!(by_phase["double_support"]["cycles"], 1000, "{by_phase}");
+    assert!(by_phase["flight"]["cycles"].as_u64().unwrap() > 100, "{by_phase}");
+    assert_eq!(by_phase["impact"]["cycles"], 50, "{by_phase}");
+    for phase in ["double_support", "flight", "impact"] {
+        let median = by_phase[phase]["median_us"].as_f64().unwrap();
+        assert!(median > 0.0 && by_phase[phase]["p99_us"].as_f64().unwrap() >= median);
+    }
 }

@@ -89,16 +89,7 @@ fn jacobian_rows_vanish_outside_their_supports_and_the_restricted_solve_is_the_f
     let mut rng = StdRng::seed_from_u64(11);
     for robot in FIXTURE_ROBOTS {
         let model = load_fixture_model(&fixture(robot));
-        let frames: Vec<String> = model
-            .frames
-            .iter()
-            .filter(|f| f.body.is_some())
-            .map(|f| f.name.clone())
-            .collect();
-        let (first, last) = (
-            frames[frames.len() / 2].as_str(),
-            frames[frames.len() - 1].as_str(),
-        );
+        let (last, first) = common::far_and_near_frames(&model);
         let joints = common::joints_below_root(&model);
         let tasks = [
             Task::frame_position(&model, last, &[0, 2]).unwrap(),

@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::{fixture, load_fixture_model, FIXTURE_ROBOTS};
+use common::{far_and_near_frames, fixture, load_fixture_model, FIXTURE_ROBOTS};
 use nalgebra::{DVector, Rotation3, Vector3};
 use rand::rngs::StdRng;
 use rand::SeedableRng;
@@ -55,17 +55,6 @@ fn deviation(model: &Model, task: &Task, q: &DVector<f64>, v: &DVector<f64>) -> 
     let bias_rate = (jv_plus - jv_minus) / (2.0 * EPSILON);
     let relative = |a: &DVector<f64>, b: &DVector<f64>| (a - b).norm() / (1.0 + b.norm());
     relative(&jv, &rate).max(relative(&bias, &bias_rate))
-}
-
-/// Two frames on bodies: the last one (a limb's end) and one halfway down the list.
-fn far_and_near_frames(model: &Model) -> (&str, &str) {
-    let frames: Vec<&str> = model
-        .frames
-        .iter()
-        .filter(|f| f.body.is_some())
-        .map(|f| f.name.as_str())
-        .collect();
-    (frames[frames.len() - 1], frames[frames.len() / 2])
 }
 
 #[test]

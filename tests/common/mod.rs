@@ -10,6 +10,20 @@ pub fn repo_path(relative: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join(relative)
 }
 
+/// Two frames on bodies that move relative to each other: the last frame of the model (a
+/// limb's end) and the one nearest the middle of the frame list that is on another body.
+pub fn far_and_near_frames(model: &Model) -> (&str, &str) {
+    let frames: Vec<_> = model.frames.iter().filter(|f| f.body.is_some()).collect();
+    let far = frames[frames.len() - 1];
+    let middle = frames.len() / 2;
+    let near = (middle..frames.len())
+        .chain((0..middle).rev())
+        .map(|i| frames[i])
+        .find(|f| f.body != far.body)
+        .expect("a frame on another body");
+    (far.name.as_str(), near.name.as_str())
+}
+
 /// The names of every joint but the root: the joints a posture task over the whole robot names.
 pub fn joints_below_root(model: &Model) -> Vec<&str> {
     model

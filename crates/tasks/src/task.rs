@@ -49,6 +49,14 @@ pub enum TaskError {
     BadAxes(Vec<usize>),
     #[error("the task inertia is singular: the task is not controllable from this model")]
     SingularTaskInertia,
+    #[error(
+        "'{frame}' and '{base}' are on the same rigid body: their relative motion is always zero"
+    )]
+    SameBody { frame: String, base: String },
+    #[error("'{0}' is named twice")]
+    Duplicate(String),
+    #[error("a {0} task needs at least one name")]
+    Empty(&'static str),
 }
 
 /// A task: a kind and, for Cartesian tasks, the world axes it keeps (e.g. `[2]` for vertical).
@@ -121,32 +129,55 @@ impl Task {
         )
     }
 
-    /// Relative position of `frame` with respect to `base`.
+    /// Relative position of `frame` with respect to `base`, which must be on different bodies
+    /// ([`TaskError::SameBody`]).
     pub fn relative_frame_position(
         model: &Model,
         frame: &str,
         base: &str,
         axes: &[usize],
     ) -> Result<Task, TaskError> {
-        let kind = TaskKind::RelativeFramePosition {
-            frame: Task::frame(model, frame)?,
-            base: Task::frame(model, base)?,
-        };
-        Task::cartesian(kind, axes)
+        let (frame, base) = Task::frame_pair(model, frame, base)?;
+        Task::cartesian(TaskKind::RelativeFramePosition { frame, base }, axes)
     }
 
-    /// Relative orientation of `frame` with respect to `base` (3 rows).
+    /// Relative orientation of `frame` with respect to `base` (3 rows), on different bodies.
     pub fn relative_orientation(model: &Model, frame: &str, base: &str) -> Result<Task, TaskError> {
-        let kind = TaskKind::RelativeOrientation {
-            frame: Task::frame(model, frame)?,
-            base: Task::frame(model, base)?,
-        };
-        Task::cartesian(kind, &[0, 1, 2])
+        let (frame, base) = Task::frame_pair(model, frame, base)?;
+        Task::cartesian(TaskKind::RelativeOrientation { frame, base }, &[0, 1, 2])
     }
 
-    /// Planned 6D contacts at the named frames (e.g. both soles), as one stacked task so
-    /// that their wrenches are estimated jointly.
+    /// The ids of two frames that can move relative to each other: on different bodies.
+    fn frame_pair(model: &Model, frame: &str, base: &str) -> Result<(usize, usize), TaskError> {
+        let (f, b) = (Task::frame(model, frame)?, Task::frame(model, base)?);
+        if model.frames[f].body == model.frames[b].body {
+            return Err(TaskError::SameBody {
+                frame: frame.to_string(),
+                base: base.to_string(),
+            });
+        }
+        Ok((f, b))
+    }
+
+    /// `Ok` if `names` is not empty and names nothing twice.
+    fn distinct(what: &'static str, names: &[&str]) -> Result<(), TaskError> {
+        if names.is_empty() {
+            return Err(TaskError::Empty(what));
+        }
+        match names
+            .iter()
+            .enumerate()
+            .find(|(i, name)| names[..*i].contains(name))
+        {
+            Some((_, name)) => Err(TaskError::Duplicate(name.to_string())),
+            None => Ok(()),
+        }
+    }
+
+    /// Planned 6D contacts at the named frames (at least one, each once; e.g. both soles), as
+    /// one stacked task so that their wrenches are estimated jointly.
     pub fn contact_frames(model: &Model, names: &[&str]) -> Result<Task, TaskError> {
+        Task::distinct("contact", names)?;
         let frames = names
             .iter()
             .map(|n| Task::frame(model, n))
@@ -157,8 +188,9 @@ impl Task {
         })
     }
 
-    /// Joint posture task over named one-DoF joints.
+    /// Joint posture task over named one-DoF joints (at least one, each once).
     pub fn joint_posture(model: &Model, names: &[&str]) -> Result<Task, TaskError> {
+        Task::distinct("posture", names)?;
         let joints = names
             .iter()
             .map(|name| {

@@ -548,7 +548,10 @@ fn controller_bench_reports_cycle_times_and_paths_as_json() {
     // The sine never leaves the ground: every cycle is double support.
     let by_phase = &v["cycle_by_phase"];
     assert_eq!(by_phase["double_support"]["cycles"], 4001, "{by_phase}");
-    assert!(by_phase["flight"].is_null() && by_phase["impact"].is_null(), "{by_phase}");
+    assert!(
+        by_phase["flight"].is_null() && by_phase["impact"].is_null(),
+        "{by_phase}"
+    );
     let paths = &v["qp_paths"];
     let total: u64 = ["closed_form", "clarabel", "failed"]
         .iter()
@@ -586,7 +589,10 @@ fn controller_bench_splits_a_fall_into_double_support_flight_and_impact() {
     // The ground breaks at 1 s (1000 states of 1 ms before it); the impact is the first 50 ms
     // after the touchdown that ends the flight.
     assert_eq!(by_phase["double_support"]["cycles"], 1000, "{by_phase}");
-    assert!(by_phase["flight"]["cycles"].as_u64().unwrap() > 100, "{by_phase}");
+    assert!(
+        by_phase["flight"]["cycles"].as_u64().unwrap() > 100,
+        "{by_phase}"
+    );
     assert_eq!(by_phase["impact"]["cycles"], 50, "{by_phase}");
     for phase in ["double_support", "flight", "impact"] {
         let median = by_phase[phase]["median_us"].as_f64().unwrap();

@@ -57,13 +57,13 @@ impl Saturation {
 /// branch point of the tree (a DoF with more than one child), and runs down to the next one.
 pub fn serial_chains(model: &Model, actuated: &[usize]) -> Vec<usize> {
     let mut children = vec![0usize; model.nv];
-    for &parent in model.dof_parent.iter().flatten() {
+    for parent in (0..model.nv).filter_map(|k| model.dof_parent(k)) {
         children[parent] += 1;
     }
     let mut chain_of_dof: Vec<Option<usize>> = vec![None; model.nv];
     let mut chains = 0;
     for &dof in actuated {
-        let inherited = model.dof_parent[dof]
+        let inherited = model.dof_parent(dof)
             .filter(|&parent| children[parent] == 1)
             .and_then(|parent| chain_of_dof[parent]);
         chain_of_dof[dof] = Some(inherited.unwrap_or_else(|| {

@@ -151,17 +151,20 @@ pub struct Model {
     pub frames: Vec<Frame>,
     pub nq: usize,
     pub nv: usize,
+    /// Derived from the joints when the model is built, read through the accessors of the same
+    /// name so that they cannot fall out of step with the joints.
+    ///
     /// Parent of each degree of freedom in the tree of DoFs (Featherstone's λ for the
     /// sparse factorization of M, *RBDA* §6.5).
-    pub dof_parent: Vec<Option<usize>>,
+    pub(crate) dof_parent: Vec<Option<usize>>,
     /// The strict ancestors of each degree of freedom, nearest first (the non-zero pattern
     /// of its column of `M` above the diagonal).
-    pub dof_ancestors: Vec<Vec<usize>>,
+    pub(crate) dof_ancestors: Vec<Vec<usize>>,
     /// Number of descendants of each degree of freedom: with depth-first ordering they are the
     /// contiguous range `k + 1 ..= k + dof_descendants[k]`.
-    pub dof_descendants: Vec<usize>,
+    pub(crate) dof_descendants: Vec<usize>,
     /// The joint owning each degree of freedom.
-    pub dof_joint: Vec<usize>,
+    pub(crate) dof_joint: Vec<usize>,
     pub gravity: Vector3<f64>,
 }
 
@@ -276,6 +279,30 @@ impl Model {
             }
         }
         q
+    }
+
+    /// The parent of degree of freedom `k` in the tree of DoFs (`None` for the first).
+    ///
+    /// # Panics
+    /// If `k ≥ nv`, as for every per-DoF accessor below.
+    pub fn dof_parent(&self, k: usize) -> Option<usize> {
+        self.dof_parent[k]
+    }
+
+    /// The strict ancestors of degree of freedom `k`, nearest first.
+    pub fn dof_ancestors(&self, k: usize) -> &[usize] {
+        &self.dof_ancestors[k]
+    }
+
+    /// The number of descendants of degree of freedom `k`: with depth-first ordering they are
+    /// `k + 1 ..= k + dof_descendants(k)`.
+    pub fn dof_descendants(&self, k: usize) -> usize {
+        self.dof_descendants[k]
+    }
+
+    /// The joint that owns degree of freedom `k`.
+    pub fn dof_joint(&self, k: usize) -> usize {
+        self.dof_joint[k]
     }
 
     /// The degrees of freedom from `dof` up to the root, `dof` first.

@@ -205,7 +205,7 @@ pub fn effort_limits(model: &Model) -> DVector<f64> {
         actuated.len(),
         actuated
             .iter()
-            .map(|&k| model.joints[model.dof_joint[k]].limits.effort),
+            .map(|&k| model.joints[model.dof_joint(k)].limits.effort),
     )
 }
 

@@ -93,7 +93,7 @@ fn name_massless_joints(model: &Model, data: &Data, error: ControlError) -> Cont
     let joints: Vec<String> = actuated_dofs(model)
         .into_iter()
         .filter(|&k| m[(k, k)] <= 1e-9 * largest)
-        .map(|k| model.joints[model.dof_joint[k]].name.clone())
+        .map(|k| model.joints[model.dof_joint(k)].name.clone())
         .collect();
     if joints.is_empty() {
         error

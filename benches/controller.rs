@@ -8,8 +8,8 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::DVector;
 use saffron::control::whole_body::WholeBodyKind;
 use saffron::multibody::Data;
-use saffron::sim::whole_body_run::{com_offset, run_whole_body_with, setup, Setup};
-use saffron::sim::whole_body_scenario::WholeBodyScenario;
+use saffron::scenario::whole_body_run::{com_offset, run_whole_body_with, setup, Setup};
+use saffron::scenario::whole_body_scenario::WholeBodyScenario;
 use std::hint::black_box;
 
 type States = Vec<(f64, DVector<f64>, DVector<f64>)>;

@@ -9,8 +9,8 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use saffron::control::task_force::actuated_dofs;
 use saffron::control::whole_body::WholeBodyKind;
 use saffron::multibody::Data;
-use saffron::sim::whole_body_run::{com_offset, setup};
-use saffron::sim::whole_body_scenario::WholeBodyScenario;
+use saffron::scenario::whole_body_run::{com_offset, setup};
+use saffron::scenario::whole_body_scenario::WholeBodyScenario;
 use std::time::{Duration, Instant};
 
 fn rapier_steps(c: &mut Criterion) {

@@ -13,8 +13,8 @@ use saffron::control::consistent_feedback::ConsistentFeedback;
 use saffron::control::whole_body::{SamplingDesign, WholeBodyController, WholeBodyKind};
 use saffron::control::Feedback;
 use saffron::multibody::{Data, Model};
-use saffron::sim::whole_body_run::setup;
-use saffron::sim::whole_body_scenario::WholeBodyScenario;
+use saffron::scenario::whole_body_run::setup;
+use saffron::scenario::whole_body_scenario::WholeBodyScenario;
 
 const SCENARIOS: [&str; 2] = ["scenarios/biped_fall.toml", "scenarios/g1_fall.toml"];
 

@@ -15,8 +15,8 @@ use saffron::control::saff::{RelativeReference, SaffController, SaffControllerKi
 use saffron::control::whole_body::WholeBodyKind;
 use saffron::control::Feedback;
 use saffron::multibody::{self as mb, load_urdf, Data, Root};
-use saffron::sim::whole_body_run;
-use saffron::sim::whole_body_scenario::WholeBodyScenario;
+use saffron::scenario::whole_body_run;
+use saffron::scenario::whole_body_scenario::WholeBodyScenario;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 

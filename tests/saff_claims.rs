@@ -16,8 +16,8 @@ mod common;
 
 use common::repo_path;
 use saffron::control::saff::SaffControllerKind;
-use saffron::sim::saff_run::{run_saff, SaffRow, SaffRun};
-use saffron::sim::scenario::{Reference, SaffScenario};
+use saffron::scenario::saff_run::{run_saff, SaffRow, SaffRun};
+use saffron::scenario::saff_scenario::{Reference, SaffScenario};
 
 const M1: f64 = 40.0;
 const M2: f64 = 10.0;

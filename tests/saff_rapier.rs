@@ -9,8 +9,8 @@
 mod common;
 
 use common::repo_path;
-use saffron::sim::saff_run::{run_saff, SaffRun};
-use saffron::sim::scenario::{SaffScenario, Simulator};
+use saffron::scenario::saff_run::{run_saff, SaffRun};
+use saffron::scenario::saff_scenario::{SaffScenario, Simulator};
 
 fn scenario(name: &str, simulator: Simulator) -> SaffScenario {
     let mut s = SaffScenario::load(&repo_path(&format!("scenarios/{name}.toml"))).unwrap();

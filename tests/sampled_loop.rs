@@ -19,8 +19,8 @@ use saffron::control::sampled_loop::{self, Plant, STABILITY_TOLERANCE};
 use saffron::control::whole_body::{SamplingDesign, WholeBodyController, WholeBodyKind};
 use saffron::control::ControlError;
 use saffron::multibody::{load_urdf, Data, Root};
-use saffron::sim::whole_body_run::setup;
-use saffron::sim::whole_body_scenario::WholeBodyScenario;
+use saffron::scenario::whole_body_run::setup;
+use saffron::scenario::whole_body_scenario::WholeBodyScenario;
 
 fn quadratic_roots(b: f64, c: f64) -> [Complex<f64>; 2] {
     // λ² + b λ + c = 0

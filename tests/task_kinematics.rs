@@ -10,7 +10,7 @@ use nalgebra::{DVector, Rotation3, Vector3};
 use rand::rngs::StdRng;
 use rand::SeedableRng;
 use saffron::multibody::{self as mb, Data, Model};
-use saffron::sim::whole_body_run::base_rotation;
+use saffron::scenario::whole_body_run::base_rotation;
 use saffron::tasks::{update_dynamics, Task, TaskKind, TaskState};
 
 const EPSILON: f64 = 1e-6;

@@ -7,10 +7,10 @@ mod common;
 
 use common::repo_path;
 use saffron::control::whole_body::WholeBodyKind;
-use saffron::sim::loop_controller::ControllerKind;
-use saffron::sim::robustness::{outcome, Trials, DEFAULT_PUSH};
-use saffron::sim::whole_body_run::{run_whole_body, WholeBodyRun};
-use saffron::sim::whole_body_scenario::WholeBodyScenario;
+use saffron::scenario::loop_controller::ControllerKind;
+use saffron::scenario::robustness::{outcome, Trials, DEFAULT_PUSH};
+use saffron::scenario::whole_body_run::{run_whole_body, WholeBodyRun};
+use saffron::scenario::whole_body_scenario::WholeBodyScenario;
 
 fn run(file: &str, drop: Option<f64>) -> WholeBodyRun {
     let mut scenario = WholeBodyScenario::load(&repo_path(file)).unwrap();
@@ -22,7 +22,7 @@ fn run(file: &str, drop: Option<f64>) -> WholeBodyRun {
     run
 }
 
-fn tilt_deg(r: &saffron::sim::whole_body_run::WholeBodyRow) -> f64 {
+fn tilt_deg(r: &saffron::scenario::whole_body_run::WholeBodyRow) -> f64 {
     r.base_roll.hypot(r.base_pitch).to_degrees()
 }
 
@@ -302,13 +302,13 @@ fn scenario_locked_joints_weld_at_load() {
         WholeBodyScenario::parse(&text, &path).unwrap()
     };
     let scenario = with_locks("[\"*_hand_*\"]");
-    let setup = saffron::sim::whole_body_run::setup(&scenario).unwrap();
+    let setup = saffron::scenario::whole_body_run::setup(&scenario).unwrap();
     assert_eq!(setup.model.nv, 35);
     let mut data = saffron::multibody::Data::new(&setup.model);
     setup
         .controller(&scenario, WholeBodyKind::Rcf, &mut data)
         .unwrap_or_else(|e| panic!("{e}"));
-    let error = saffron::sim::whole_body_run::setup(&with_locks("[\"*_tail_*\"]"))
+    let error = saffron::scenario::whole_body_run::setup(&with_locks("[\"*_tail_*\"]"))
         .err()
         .expect("a pattern matching nothing is refused")
         .to_string();
@@ -344,7 +344,7 @@ fn massless_joints_are_named() {
         &dir.join("biped.urdf").display().to_string(),
     );
     let scenario = WholeBodyScenario::parse(&text, &path).unwrap();
-    let setup = saffron::sim::whole_body_run::setup(&scenario).unwrap();
+    let setup = saffron::scenario::whole_body_run::setup(&scenario).unwrap();
     let mut data = saffron::multibody::Data::new(&setup.model);
     let error = setup
         .controller(&scenario, WholeBodyKind::Rcf, &mut data)

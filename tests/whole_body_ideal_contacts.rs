@@ -14,8 +14,8 @@ use saffron::control::task_force::actuated_dofs;
 use saffron::control::whole_body::WholeBodyKind;
 use saffron::multibody::spatial::{log3, Se3};
 use saffron::multibody::{self as mb, Data, Model};
-use saffron::sim::whole_body_run::{base_rotation, setup, Setup};
-use saffron::sim::whole_body_scenario::WholeBodyScenario;
+use saffron::scenario::whole_body_run::{base_rotation, setup, Setup};
+use saffron::scenario::whole_body_scenario::WholeBodyScenario;
 
 /// Baumgarte rate of the welds' position and orientation drift, 1/step.
 const WELD_CORRECTION: f64 = 0.2;

@@ -253,6 +253,7 @@ def scenario_text(name: str, spec: dict, robots: Path, duration: float, ground: 
         "# tools/example_robot_data/humanoids.py: posture = the SRDF's half_sitting; sole measured",
         f"# from the feet's collision meshes ({length:.3f} x {width:.3f} m; lateral centres "
         + ", ".join(f"{c[1]:+.4f}" for c in centres) + " m).",
+        'kind = "whole-body"',
         f"model = {toml_value(str(urdf))}",
         'root = "free-flyer"',
         'simulator = "rapier"',

@@ -8,8 +8,8 @@
 use nalgebra::DVector;
 use saffron_multibody::Data;
 use saffron_qp::QpStatus;
-use saffron_sim::whole_body_run::{com_offset, run_whole_body_with, setup};
-use saffron_sim::whole_body_scenario::WholeBodyScenario;
+use saffron_scenario::whole_body_run::{com_offset, run_whole_body_with, setup};
+use saffron_scenario::whole_body_scenario::WholeBodyScenario;
 use serde_json::json;
 use std::path::Path;
 use std::process::Command;

@@ -10,10 +10,10 @@ use crate::CliError;
 use clap::Args;
 use plotters::prelude::*;
 use saffron_replay::{record_whole_body_observed, DEFAULT_FPS};
-use saffron_sim::loop_controller::ControllerKind;
-use saffron_sim::robustness::{Outcome, Trials, CRITERION};
-use saffron_sim::whole_body_run::StopWhen;
-use saffron_sim::whole_body_scenario::WholeBodyScenario;
+use saffron_scenario::loop_controller::ControllerKind;
+use saffron_scenario::robustness::{Outcome, Trials, CRITERION};
+use saffron_scenario::whole_body_run::StopWhen;
+use saffron_scenario::whole_body_scenario::WholeBodyScenario;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::io::IsTerminal;
@@ -155,10 +155,10 @@ fn plan(args: &RobustnessArgs) -> Result<Plan, String> {
         if !duration.is_finite()
             || duration <= breaks_at + 1.0
             || duration > 3600.0
-            || duration / base.dt > saffron_sim::scenario::MAX_STEPS
+            || duration / base.dt > saffron_scenario::scenario::MAX_STEPS
         {
             return Err(format!(
-                "--duration {duration}: longer than the break ({breaks_at} s) plus the judged second, at most 3600 s and {:e} steps of dt = {} s", saffron_sim::scenario::MAX_STEPS, base.dt
+                "--duration {duration}: longer than the break ({breaks_at} s) plus the judged second, at most 3600 s and {:e} steps of dt = {} s", saffron_scenario::scenario::MAX_STEPS, base.dt
             ));
         }
         base.duration = duration;
@@ -550,7 +550,7 @@ fn plot(path: &Path, plan: &Plan, args: &RobustnessArgs, table: &Table) -> Resul
 #[cfg(test)]
 mod tests {
     use super::*;
-    use saffron_sim::robustness::perturbation;
+    use saffron_scenario::robustness::perturbation;
 
     #[test]
     fn wilson_intervals_match_published_values() {

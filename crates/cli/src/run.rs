@@ -11,12 +11,15 @@ use crate::plot::{plot_saff, plot_whole_body};
 use crate::CliError;
 use clap::Args;
 use saffron_replay::{record_saff, record_whole_body_observed, Recording, DEFAULT_FPS};
-use saffron_sim::saff_run::{run_saff_observed, SaffRow, SaffRun, CSV_HEADER as SAFF_CSV_HEADER};
-use saffron_sim::scenario::{ModelSource, SaffScenario};
-use saffron_sim::whole_body_run::{
+use saffron_scenario::saff_run::{
+    run_saff_observed, SaffRow, SaffRun, CSV_HEADER as SAFF_CSV_HEADER,
+};
+use saffron_scenario::saff_scenario::{ModelSource, SaffScenario};
+use saffron_scenario::whole_body_run::{
     run_whole_body_observed, setup, RunObserver, WholeBodyRow, WholeBodyRun, CSV_HEADER,
 };
-use saffron_sim::whole_body_scenario::{is_whole_body, WholeBodyScenario};
+use saffron_scenario::whole_body_scenario::WholeBodyScenario;
+use saffron_scenario::Scenario;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -100,12 +103,18 @@ fn summary(scenario: &SaffScenario, run: &SaffRun) -> String {
 }
 
 pub fn run(args: &RunArgs, interrupt: &Interrupt) -> Result<String, CliError> {
-    let text = std::fs::read_to_string(&args.scenario).unwrap_or_default();
-    if is_whole_body(&text) {
-        return run_whole_body_scenario(args, interrupt);
+    match Scenario::load(&args.scenario).map_err(|e| CliError::Input(e.to_string()))? {
+        Scenario::Saff(scenario) => run_saff_scenario(args, &scenario, interrupt),
+        Scenario::WholeBody(scenario) => run_whole_body_scenario(args, &scenario, interrupt),
     }
-    let scenario =
-        SaffScenario::load(&args.scenario).map_err(|e| CliError::Input(e.to_string()))?;
+}
+
+/// A SAFF scenario through its simulator, its CSV rows streamed as they are computed.
+fn run_saff_scenario(
+    args: &RunArgs,
+    scenario: &SaffScenario,
+    interrupt: &Interrupt,
+) -> Result<String, CliError> {
     let model = match &scenario.model {
         ModelSource::Urdf(path) => Some(path.as_path()),
         ModelSource::BuiltinSaff => None,
@@ -115,7 +124,7 @@ pub fn run(args: &RunArgs, interrupt: &Interrupt) -> Result<String, CliError> {
     let stop = || interrupt.raised();
     let mut csv = CsvStream::new(args.csv.as_deref(), SAFF_CSV_HEADER).map_err(CliError::Failed)?;
     let mut on_row = |row: &SaffRow| csv.row(|out| row.write_csv(out));
-    let run = run_saff_observed(&scenario, &stop, &mut on_row)
+    let run = run_saff_observed(scenario, &stop, &mut on_row)
         .map_err(|e| CliError::scenario(&name, e))?;
     csv.finish().map_err(CliError::Failed)?;
     let last_t = run.rows.last().map_or(0.0, |r| r.t);
@@ -123,13 +132,13 @@ pub fn run(args: &RunArgs, interrupt: &Interrupt) -> Result<String, CliError> {
     let mut outputs = Outputs::new(args, &name, scenario.controller.name(), ended);
     if args.records() {
         let title = outputs.title();
-        let recording = record_saff(&scenario, &run, &title, DEFAULT_FPS)
+        let recording = record_saff(scenario, &run, &title, DEFAULT_FPS)
             .map_err(|e| CliError::scenario(&name, e))?;
         outputs.recording = Some(recording);
     }
     outputs.write(
         |title, tmp| plot_saff(&run, title, tmp),
-        || summary(&scenario, &run),
+        || summary(scenario, &run),
     )
 }
 
@@ -218,11 +227,12 @@ impl<'a> Outputs<'a> {
     }
 }
 
-/// A whole-body scenario (one with a `[robot]` table) through rapier, its CSV rows streamed as
-/// they are computed.
-fn run_whole_body_scenario(args: &RunArgs, interrupt: &Interrupt) -> Result<String, CliError> {
-    let scenario =
-        WholeBodyScenario::load(&args.scenario).map_err(|e| CliError::Input(e.to_string()))?;
+/// A whole-body scenario through rapier, its CSV rows streamed as they are computed.
+fn run_whole_body_scenario(
+    args: &RunArgs,
+    scenario: &WholeBodyScenario,
+    interrupt: &Interrupt,
+) -> Result<String, CliError> {
     args.check_outputs(Some(&scenario.model))?;
     let name = args.scenario.display().to_string();
     let input = |e| CliError::scenario(&name, e);
@@ -233,13 +243,13 @@ fn run_whole_body_scenario(args: &RunArgs, interrupt: &Interrupt) -> Result<Stri
     };
     let (run, recording) = if args.records() {
         let (run, recording) =
-            record_whole_body_observed(&scenario, &title, DEFAULT_FPS, &mut stream)
+            record_whole_body_observed(scenario, &title, DEFAULT_FPS, &mut stream)
                 .map_err(input)?;
         (run, Some(recording))
     } else {
-        let setup = setup(&scenario).map_err(input)?;
+        let setup = setup(scenario).map_err(input)?;
         (
-            run_whole_body_observed(&scenario, &setup, &mut stream).map_err(input)?,
+            run_whole_body_observed(scenario, &setup, &mut stream).map_err(input)?,
             None,
         )
     };
@@ -250,7 +260,7 @@ fn run_whole_body_scenario(args: &RunArgs, interrupt: &Interrupt) -> Result<Stri
     outputs.recording = recording;
     outputs.write(
         |title, tmp| plot_whole_body(&run, title, tmp),
-        || whole_body_summary(&scenario, &run),
+        || whole_body_summary(scenario, &run),
     )
 }
 

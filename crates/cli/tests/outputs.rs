@@ -26,7 +26,8 @@ fn biped_scenario(dir: &Path, duration: f64, ground: &str) -> (PathBuf, PathBuf)
     std::fs::write(
         &scenario,
         format!(
-            r#"model = "biped.urdf"
+            r#"kind = "whole-body"
+model = "biped.urdf"
 root = "free-flyer"
 simulator = "rapier"
 duration = {duration}

@@ -16,6 +16,7 @@ fn out_dir(name: &str) -> PathBuf {
 }
 
 const GOOD: &str = r#"
+kind = "saff"
 model = "saff"
 simulator = "exact"
 duration = 0.5
@@ -212,6 +213,16 @@ fn bad_scenarios_are_rejected_with_one_line_and_no_output() {
     );
     assert_rejected("not_toml", "model = ", &["line 1"]);
     assert_rejected(
+        "missing_scenario_kind",
+        &GOOD.replace("kind = \"saff\"\n", ""),
+        &["kind is missing", "\"saff\"", "\"whole-body\""],
+    );
+    assert_rejected(
+        "unknown_scenario_kind",
+        &GOOD.replace("kind = \"saff\"", "kind = \"quadruped\""),
+        &["kind = \"quadruped\"", "\"saff\"", "\"whole-body\""],
+    );
+    assert_rejected(
         "substeps_exact",
         &GOOD.replace(
             "simulator = \"exact\"",
@@ -290,6 +301,7 @@ fn diverging_simulation_keeps_the_csv_up_to_the_failure() {
 fn whole_body(extra: &str, robot_extra: &str) -> String {
     format!(
         r#"
+kind = "whole-body"
 model = "{}"
 root = "free-flyer"
 simulator = "rapier"

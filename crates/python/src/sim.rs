@@ -10,14 +10,14 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use saffron_control::task_force::actuated_dofs;
 use saffron_multibody::Model;
-use saffron_sim::loop_controller::ControllerKind;
+use saffron_scenario::loop_controller::ControllerKind;
+use saffron_scenario::robustness::{perturbation, Trials, CRITERION};
+use saffron_scenario::saff_run::run_saff;
+use saffron_scenario::whole_body_run::{run_whole_body_with, setup};
+use saffron_scenario::whole_body_scenario::WholeBodyScenario;
+use saffron_scenario::Scenario;
 use saffron_sim::rapier::{link_shapes_from_urdf, LinkShapeOptions, RapierSim};
-use saffron_sim::robustness::{perturbation, Trials, CRITERION};
-use saffron_sim::saff_run::run_saff;
-use saffron_sim::scenario::SaffScenario;
 use saffron_sim::standing::{stand_on_ground, standing_simulator, StandingOptions};
-use saffron_sim::whole_body_run::{run_whole_body_with, setup};
-use saffron_sim::whole_body_scenario::{is_whole_body, WholeBodyScenario};
 use std::path::PathBuf;
 use std::sync::Arc;
 
@@ -265,26 +265,27 @@ fn run_scenario<'py>(py: Python<'py>, path: PathBuf) -> PyResult<Bound<'py, PyDi
         Ok(py.detach(|| {
             let text = std::fs::read_to_string(&path).map_err(|e| format!("{name}: {e}"))?;
             let mut csv = Vec::new();
-            if is_whole_body(&text) {
-                let scenario = WholeBodyScenario::parse(&text, &path).map_err(|e| e.to_string())?;
-                let setup = setup(&scenario).map_err(|e| format!("{name}: {e}"))?;
-                let mut q = Vec::new();
-                let run = run_whole_body_with(&scenario, &setup, |_, state, _| {
-                    q.extend_from_slice(state.as_slice())
-                })
-                .map_err(|e| format!("{name}: {e}"))?;
-                run.write_csv(&mut csv).map_err(|e| e.to_string())?;
-                let last = run.rows.last().map_or(0.0, |r| r.t);
-                // One configuration per CSV row.
-                let nq = setup.model.nq;
-                q.truncate(run.rows.len() * nq);
-                Ok((csv, run.error.map(|e| (e, last)), Some((q, nq))))
-            } else {
-                let scenario = SaffScenario::parse(&text, &path).map_err(|e| e.to_string())?;
-                let run = run_saff(&scenario).map_err(|e| format!("{name}: {e}"))?;
-                run.write_csv(&mut csv).map_err(|e| e.to_string())?;
-                let last = run.rows.last().map_or(0.0, |r| r.t);
-                Ok((csv, run.error.map(|e| (e, last)), None))
+            match Scenario::parse(&text, &path).map_err(|e| e.to_string())? {
+                Scenario::WholeBody(scenario) => {
+                    let setup = setup(&scenario).map_err(|e| format!("{name}: {e}"))?;
+                    let mut q = Vec::new();
+                    let run = run_whole_body_with(&scenario, &setup, |_, state, _| {
+                        q.extend_from_slice(state.as_slice())
+                    })
+                    .map_err(|e| format!("{name}: {e}"))?;
+                    run.write_csv(&mut csv).map_err(|e| e.to_string())?;
+                    let last = run.rows.last().map_or(0.0, |r| r.t);
+                    // One configuration per CSV row.
+                    let nq = setup.model.nq;
+                    q.truncate(run.rows.len() * nq);
+                    Ok((csv, run.error.map(|e| (e, last)), Some((q, nq))))
+                }
+                Scenario::Saff(scenario) => {
+                    let run = run_saff(&scenario).map_err(|e| format!("{name}: {e}"))?;
+                    run.write_csv(&mut csv).map_err(|e| e.to_string())?;
+                    let last = run.rows.last().map_or(0.0, |r| r.t);
+                    Ok((csv, run.error.map(|e| (e, last)), None))
+                }
             }
         }))
     })?;

@@ -9,10 +9,10 @@ use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::PyList;
 use saffron_multibody::{Data, Model};
-use saffron_sim::loop_controller::LoopController;
-use saffron_sim::robustness::Trials;
-use saffron_sim::whole_body_run::{com_offset, setup};
-use saffron_sim::whole_body_scenario::WholeBodyScenario;
+use saffron_scenario::loop_controller::LoopController;
+use saffron_scenario::robustness::Trials;
+use saffron_scenario::whole_body_run::{com_offset, setup};
+use saffron_scenario::whole_body_scenario::WholeBodyScenario;
 use std::path::PathBuf;
 use std::sync::Arc;
 

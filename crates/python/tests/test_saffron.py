@@ -268,7 +268,7 @@ def test_scenario_errors_raise_with_the_cli_messages(tmp_path):
     with pytest.raises(FileNotFoundError, match="nothing.toml"):
         saffron.run_scenario(tmp_path / "nothing.toml")
     bad = tmp_path / "bad.toml"
-    bad.write_text('model = "../models/saff.urdf"\nduration = -1\n')
+    bad.write_text('kind = "saff"\nmodel = "../models/saff.urdf"\nduration = -1\n')
     with pytest.raises(ValueError, match="bad.toml"):
         saffron.run_scenario(bad)
     with pytest.raises(ValueError, match='controller: "pid" is not one of'):

@@ -4,9 +4,9 @@ use crate::recording::{
     pack_poses, round, Body, BodyShape, Configuration, Geometry, GroundInfo, Recording, Series,
     FORMAT, VERSION,
 };
-use saffron_sim::run_error::RunError;
-use saffron_sim::saff_run::{scenario_model, SaffRun};
-use saffron_sim::scenario::SaffScenario;
+use saffron_scenario::run_error::RunError;
+use saffron_scenario::saff_run::{scenario_model, SaffRun};
+use saffron_scenario::saff_scenario::SaffScenario;
 
 /// Edge of the trunk's box, m (centred on the trunk's point mass).
 pub const TRUNK_BOX: f64 = 0.3;

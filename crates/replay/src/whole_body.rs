@@ -8,13 +8,13 @@ use crate::recording::{
 use nalgebra::{DVector, Vector3};
 use rapier3d_f64::parry::transformation::try_convex_hull;
 use saffron_multibody::{self as mb, Data, JointKind, Model};
-use saffron_sim::rapier::{visual_shapes_from_urdf, LinkShapeOptions, Shape};
-use saffron_sim::run_error::RunError;
-use saffron_sim::whole_body_run::{
+use saffron_scenario::run_error::RunError;
+use saffron_scenario::whole_body_run::{
     run_whole_body_observed, setup, RunObserver, Setup, StepView, Unobserved, WholeBodyRow,
     WholeBodyRun,
 };
-use saffron_sim::whole_body_scenario::WholeBodyScenario;
+use saffron_scenario::whole_body_scenario::WholeBodyScenario;
+use saffron_sim::rapier::{visual_shapes_from_urdf, LinkShapeOptions, Shape};
 
 /// The state and the ground's forces at one displayed frame.
 struct Frame {
@@ -24,7 +24,7 @@ struct Frame {
     forces: Vec<(usize, Vector3<f64>)>,
 }
 
-/// Runs a whole-body scenario ([`saffron_sim::whole_body_run::run_whole_body`]) and records it
+/// Runs a whole-body scenario ([`saffron_scenario::whole_body_run::run_whole_body`]) and records it
 /// at `fps` frames per second. `title` names the run in the replay.
 ///
 /// Contact forces are drawn at the sole centre of a foot and below the origin of any other body

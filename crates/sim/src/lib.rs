@@ -10,17 +10,9 @@
 //! stage (continuous-time control) and contact events are located in time, so the trajectory
 //! converges at fourth order in the step size.
 
-pub mod loop_controller;
 pub mod rapier;
-pub mod robustness;
-pub mod run_error;
 pub mod saff;
-pub mod saff_run;
-pub mod scenario;
 pub mod standing;
-pub mod support;
-pub mod whole_body_run;
-pub mod whole_body_scenario;
 
 pub use saff::{
     contact_force, ExactSaffSim, Ground, SaffParams, SaffState, SimError, StepRecord, DEFAULT_DT,

@@ -3,9 +3,9 @@
 //! names of its feet instead of a scenario file.
 
 use crate::rapier::{ContactShape, GroundSpec, RapierError, RapierOptions, RapierSim};
-use crate::whole_body_run::place_soles_on_ground;
-use nalgebra::{DVector, Vector3};
-use saffron_multibody::Model;
+use nalgebra::{DVector, Matrix3, UnitQuaternion, Vector3};
+use saffron_multibody::configuration::free_flyer_rotation;
+use saffron_multibody::{self as mb, Data, Model};
 
 /// Thickness of the sole boxes (their bottom face is the foot frame), as in scenarios.
 pub const SOLE_THICKNESS: f64 = 0.02;
@@ -55,16 +55,26 @@ fn frame(model: &Model, name: &str) -> Result<usize, RapierError> {
         })
 }
 
-/// Sole boxes `length × width × SOLE_THICKNESS` on the bodies of the frames `feet`, their
-/// bottom face on the frame, their axes the frame's.
+/// Sole boxes `length × width × SOLE_THICKNESS` on the bodies of the frames named `feet`,
+/// their bottom face on the frame, their axes the frame's; an error names a missing frame.
 pub fn sole_shapes(
     model: &Model,
     feet: &[String],
     sole: (f64, f64),
 ) -> Result<Vec<ContactShape>, RapierError> {
+    let frames = feet
+        .iter()
+        .map(|name| frame(model, name))
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok(sole_boxes(model, &frames, sole))
+}
+
+/// [`sole_shapes`] on the frames of indices `feet`, in their order; a frame fixed to the world
+/// gets no box.
+pub fn sole_boxes(model: &Model, feet: &[usize], sole: (f64, f64)) -> Vec<ContactShape> {
     let mut shapes = Vec::new();
-    for name in feet {
-        let frame = &model.frames[frame(model, name)?];
+    for &f in feet {
+        let frame = &model.frames[f];
         let Some(body) = frame.body else { continue };
         let centre = frame.placement.rotation * Vector3::new(0.0, 0.0, SOLE_THICKNESS / 2.0)
             + frame.placement.translation;
@@ -73,7 +83,7 @@ pub fn sole_shapes(
         shape.placement.rotation = frame.placement.rotation;
         shapes.push(shape);
     }
-    Ok(shapes)
+    shapes
 }
 
 /// `q` turned and lowered so that the frame `stance` is level and the lowest body frame
@@ -89,6 +99,67 @@ pub fn stand_on_ground(
     Ok(q)
 }
 
+/// Height of the lowest frame of a body at `q`.
+pub fn lowest_frame_height(model: &Model, q: &DVector<f64>) -> f64 {
+    let mut data = Data::new(model);
+    mb::forward_kinematics_positions(model, &mut data, q.as_slice());
+    mb::update_frame_placements(model, &mut data);
+    model
+        .frames
+        .iter()
+        .enumerate()
+        .filter(|(_, f)| f.body.is_some())
+        .map(|(i, _)| data.o_m_f[i].translation.z)
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// Rotates the free-flyer base of `q` so that the frame `stance` is level (world-aligned) and
+/// lowers it so that the lowest of the stance frame and the body frames is at z = 0.
+pub fn place_soles_on_ground(model: &Model, q: &mut DVector<f64>, stance: usize) {
+    let mut data = Data::new(model);
+    mb::forward_kinematics_positions(model, &mut data, q.as_slice());
+    mb::update_frame_placements(model, &mut data);
+    let foot: Matrix3<f64> = data.o_m_f[stance].rotation;
+    let correction = UnitQuaternion::from_matrix(&foot.transpose());
+    let base = correction * free_flyer_rotation(q.as_slice());
+    let p = correction * Vector3::new(q[0], q[1], q[2]);
+    q[0] = p.x;
+    q[1] = p.y;
+    q[2] = p.z;
+    q[3] = base.i;
+    q[4] = base.j;
+    q[5] = base.k;
+    q[6] = base.w;
+    let lowest = lowest_frame_height(model, q);
+    mb::forward_kinematics_positions(model, &mut data, q.as_slice());
+    mb::update_frame_placements(model, &mut data);
+    let stance_z = data.o_m_f[stance].translation.z;
+    q[2] -= stance_z.min(lowest);
+}
+
+/// Rapier's options for `contact_shapes` on a ground that breaks away at `ground =
+/// (breaks_at, drop)` onto a lower ground `drop` m below (`None`: never), with step `dt`,
+/// Coulomb `friction` and `substeps` per step; everything else rapier's default.
+pub fn ground_options(
+    dt: f64,
+    friction: f64,
+    substeps: usize,
+    ground: Option<(f64, f64)>,
+    contact_shapes: Vec<ContactShape>,
+) -> RapierOptions {
+    RapierOptions {
+        dt,
+        friction,
+        ground: Some(GroundSpec {
+            breaks_at: ground.map(|g| g.0),
+            drop: ground.map_or(0.0, |g| g.1),
+        }),
+        contact_shapes,
+        substeps,
+        ..RapierOptions::default()
+    }
+}
+
 /// The rapier simulation of `model` on its soles, at the state `(q, v)`.
 pub fn standing_simulator(
     model: &Model,
@@ -98,17 +169,13 @@ pub fn standing_simulator(
 ) -> Result<RapierSim, RapierError> {
     let mut contact_shapes = sole_shapes(model, &options.feet, options.sole)?;
     contact_shapes.extend(options.extra_shapes.iter().cloned());
-    let rapier = RapierOptions {
-        dt: options.dt,
-        friction: options.friction,
-        ground: Some(GroundSpec {
-            breaks_at: options.ground.map(|g| g.0),
-            drop: options.ground.map_or(0.0, |g| g.1),
-        }),
+    let rapier = ground_options(
+        options.dt,
+        options.friction,
+        options.substeps,
+        options.ground,
         contact_shapes,
-        substeps: options.substeps,
-        ..RapierOptions::default()
-    };
+    );
     let mut sim = RapierSim::new(model, &rapier)?;
     sim.set_state(q, v)?;
     Ok(sim)

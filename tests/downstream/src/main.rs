@@ -1,8 +1,8 @@
-//! Runs a shipped whole-body scenario through `saffron-sim` from outside the workspace and
+//! Runs a shipped whole-body scenario through `saffron-scenario` from outside the workspace and
 //! prints the simulator's median step time, to compare with `saffron run` on the same file.
 
-use saffron_sim::whole_body_run::run_whole_body;
-use saffron_sim::whole_body_scenario::WholeBodyScenario;
+use saffron_scenario::whole_body_run::run_whole_body;
+use saffron_scenario::whole_body_scenario::WholeBodyScenario;
 use std::path::Path;
 use std::process::ExitCode;
 

@@ -8,7 +8,7 @@ use super::figure::{
     PURPLE, RED_,
 };
 use plotters::style::colors::BLACK;
-use saffron_sim::saff_run::{SaffRow, SaffRun};
+use saffron_scenario::saff_run::{SaffRow, SaffRun};
 use std::path::Path;
 
 /// Panel titles, top to bottom (the Lyapunov panel gets its scale appended).

@@ -6,7 +6,7 @@ use super::figure::{
     airborne_intervals, write, Event, Frame, Panel, Series, BLUE, GREEN, GROUND, ORANGE, PURPLE,
     RED_,
 };
-use saffron_sim::whole_body_run::{WholeBodyRow, WholeBodyRun};
+use saffron_scenario::whole_body_run::{WholeBodyRow, WholeBodyRun};
 use std::path::Path;
 
 /// Writes the figure of a whole-body run: CoM, relative CoM-to-foot error, base tilt, torque

@@ -1,9 +1,9 @@
 //! Why a run of a scenario cannot start or stopped: its model, its controller, its period, or
 //! the simulator. Each error keeps the error it comes from and names the scenario item at fault.
 
-use crate::rapier::RapierError;
-use crate::saff::SimError;
 use saffron_control::ControlError;
+use saffron_sim::rapier::RapierError;
+use saffron_sim::saff::SimError;
 use saffron_tasks::TaskError;
 use std::path::PathBuf;
 use thiserror::Error;

@@ -1,7 +1,8 @@
-//! Scenario files (TOML): what to simulate, with which controller, reference and ground.
-//! Unknown keys are rejected; every error names the file and the key.
+//! SAFF scenario files (TOML, `kind = "saff"`): what to simulate, with which controller,
+//! reference and ground. Unknown keys are rejected; every error names the file and the key.
 //!
 //! ```toml
+//! kind = "saff"
 //! model = "saff"            # built-in SAFF, or a URDF path (relative to the scenario file)
 //! simulator = "exact"      # or "rapier"
 //! substeps = 4              # rapier only: substeps per step (default 4, rapier's own)
@@ -26,22 +27,22 @@
 //! friction = 0.8            # rapier only (default 0.8)
 //! ```
 
+use crate::scenario::{
+    check_steps, expect_kind, finite, positive, rapier_substeps, read, toml_error, urdf_path,
+    ScenarioError, ScenarioKind,
+};
 use saffron_control::saff::{RelativeReference, SaffControllerKind};
+use serde::de::IgnoredAny;
 use serde::Deserialize;
 use std::f64::consts::TAU;
 use std::path::{Path, PathBuf};
-use thiserror::Error;
-
-#[derive(Debug, Error)]
-#[error("{path}: {message}")]
-pub struct ScenarioError {
-    pub path: PathBuf,
-    pub message: String,
-}
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct ScenarioFile {
+    /// `"saff"`, checked before this table is read.
+    #[serde(rename = "kind")]
+    _kind: IgnoredAny,
     model: String,
     #[serde(default = "default_simulator")]
     simulator: String,
@@ -154,9 +155,9 @@ pub enum ModelSource {
 /// Which simulator runs the scenario.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Simulator {
-    /// The exact SAFF simulator ([`crate::ExactSaffSim`]).
+    /// The exact SAFF simulator ([`saffron_sim::ExactSaffSim`]).
     Exact,
-    /// Rapier's reduced-coordinate multibody with contacts ([`crate::rapier::RapierSim`]).
+    /// Rapier's reduced-coordinate multibody with contacts ([`saffron_sim::rapier::RapierSim`]).
     Rapier,
 }
 
@@ -185,126 +186,27 @@ pub struct SaffScenario {
     pub substeps: usize,
 }
 
-fn positive(path: &Path, key: &str, value: f64) -> Result<f64, ScenarioError> {
-    if value.is_finite() && value > 0.0 {
-        Ok(value)
-    } else {
-        Err(ScenarioError {
-            path: path.into(),
-            message: format!("{key} = {value} must be a positive number"),
-        })
-    }
-}
-
-fn finite(path: &Path, key: &str, value: f64) -> Result<f64, ScenarioError> {
-    if value.is_finite() {
-        Ok(value)
-    } else {
-        Err(ScenarioError {
-            path: path.into(),
-            message: format!("{key} = {value} must be finite"),
-        })
-    }
-}
-
-/// Most steps a scenario may take (`duration / dt`): beyond it the rows alone outgrow memory.
-pub const MAX_STEPS: f64 = 1e8;
-
-/// `dt` no longer than `duration`, and at most [`MAX_STEPS`] steps.
-pub(crate) fn check_steps(dt: f64, duration: f64) -> Result<(), String> {
-    if dt > duration {
-        return Err(format!("dt = {dt} is longer than duration = {duration}"));
-    }
-    if duration / dt > MAX_STEPS {
-        return Err(format!(
-            "duration = {duration} over dt = {dt} is {:.3e} steps, more than {MAX_STEPS:e}",
-            duration / dt
-        ));
-    }
-    Ok(())
-}
-
-/// Largest `substeps` a scenario may ask for: beyond it a step costs more than a millisecond of
-/// the biped's dynamics without the contacts getting any stiffer.
-pub const MAX_SUBSTEPS: i64 = 64;
-
-/// The `substeps` key: rapier's substeps per step, 1 to [`MAX_SUBSTEPS`]; only with the rapier
-/// simulator; default [`crate::rapier::DEFAULT_SUBSTEPS`].
-pub(crate) fn rapier_substeps(
-    path: &Path,
-    rapier: bool,
-    substeps: Option<i64>,
-) -> Result<usize, ScenarioError> {
-    let error = |message: String| ScenarioError {
-        path: path.into(),
-        message,
-    };
-    match substeps {
-        None => Ok(crate::rapier::DEFAULT_SUBSTEPS),
-        Some(n) if !rapier => Err(error(format!(
-            "substeps = {n}: only the rapier simulator takes substeps"
-        ))),
-        Some(n) if (1..=MAX_SUBSTEPS).contains(&n) => Ok(n as usize),
-        Some(n) => Err(error(format!(
-            "substeps = {n} must be an integer from 1 to {MAX_SUBSTEPS}"
-        ))),
-    }
-}
-
-/// Line number (1-based) of a byte offset.
-fn line_of(text: &str, offset: usize) -> usize {
-    text[..offset.min(text.len())].matches('\n').count() + 1
-}
-
-/// A TOML parse error as one line naming the file, the line and its text.
-pub(crate) fn toml_error(text: &str, path: &Path, e: &toml::de::Error) -> ScenarioError {
-    let line = e.span().map(|s| {
-        let n = line_of(text, s.start);
-        match text
-            .lines()
-            .nth(n - 1)
-            .map(str::trim)
-            .filter(|l| !l.is_empty())
-        {
-            Some(source) => format!("line {n} `{source}`: "),
-            None => format!("line {n}: "),
-        }
-    });
-    ScenarioError {
-        path: path.into(),
-        message: format!("{}{}", line.unwrap_or_default(), e.message().trim()),
-    }
-}
-
 impl SaffScenario {
-    /// Reads and validates a scenario file.
+    /// Reads and validates a scenario file of kind `"saff"`.
     pub fn load(path: &Path) -> Result<SaffScenario, ScenarioError> {
-        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError {
-            path: path.into(),
-            message: format!("cannot read file: {e}"),
-        })?;
-        SaffScenario::parse(&text, path)
+        SaffScenario::parse(&read(path)?, path)
     }
 
-    /// Parses scenario text; `path` names it in errors and anchors a relative URDF path.
+    /// Parses scenario text of kind `"saff"`; `path` names it in errors and anchors a
+    /// relative URDF path.
     pub fn parse(text: &str, path: &Path) -> Result<SaffScenario, ScenarioError> {
+        expect_kind(text, path, ScenarioKind::Saff)?;
+        SaffScenario::from_text(text, path)
+    }
+
+    /// Parses scenario text whose `kind` is known to be `"saff"`.
+    pub(crate) fn from_text(text: &str, path: &Path) -> Result<SaffScenario, ScenarioError> {
         let file: ScenarioFile = toml::from_str(text).map_err(|e| toml_error(text, path, &e))?;
-        let err = |message: String| ScenarioError {
-            path: path.into(),
-            message,
-        };
+        let err = |message: String| ScenarioError::new(path, message);
         let model = if file.model == "saff" {
             ModelSource::BuiltinSaff
         } else {
-            let urdf = path.parent().unwrap_or(Path::new(".")).join(&file.model);
-            if !urdf.is_file() {
-                return Err(err(format!(
-                    "model = \"{}\": no such URDF file ({})",
-                    file.model,
-                    urdf.display()
-                )));
-            }
-            ModelSource::Urdf(urdf)
+            ModelSource::Urdf(urdf_path(path, &file.model)?)
         };
         let simulator = match file.simulator.as_str() {
             "exact" => Simulator::Exact,

@@ -1,14 +1,14 @@
 //! Running a SAFF scenario: the chosen controller of the paper in the loop of the exact
-//! simulator, one row per step from t = 0.
+//! simulator or of rapier, one row per step from t = 0.
 
-use crate::rapier::{ContactShape, GroundSpec, RapierOptions, RapierSim};
 use crate::run_error::{ControllerError, RunError, ScenarioModelError};
-use crate::saff::{ExactSaffSim, Ground, SaffParams, SaffState, StepRecord};
-use crate::scenario::{ModelSource, Reference, SaffScenario, Simulator};
+use crate::saff_scenario::{ModelSource, Reference, SaffScenario, Simulator};
 use nalgebra::Vector3;
 use saffron_control::saff::{SaffController, SaffControllerKind, SaffGains};
 use saffron_control::sampled_loop::{self, Plant};
-use saffron_multibody::{load_urdf, load_urdf_str, Data, LoadOptions, Model, Root};
+use saffron_multibody::{load_urdf, load_urdf_str, Data, LoadOptions, Model, ModelError, Root};
+use saffron_sim::rapier::{ContactShape, GroundSpec, RapierOptions, RapierSim};
+use saffron_sim::saff::{ExactSaffSim, Ground, SaffParams, SaffState, StepRecord};
 use std::cell::RefCell;
 use std::io::Write;
 use std::path::Path;
@@ -80,48 +80,26 @@ impl SaffRow {
     }
 }
 
-/// URDF of the SAFF model (as `models/saff.urdf`) with the given masses.
-pub fn saff_urdf(m_trunk: f64, m_foot: f64) -> String {
-    let link = |name: &str, mass: f64| {
-        format!(
-            r#"<link name="{name}"><inertial><mass value="{mass}"/><inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial></link>"#
-        )
-    };
-    let joint = |name: &str, parent: &str, child: &str, limits: &str| {
-        format!(
-            r#"<joint name="{name}" type="prismatic"><parent link="{parent}"/><child link="{child}"/><axis xyz="0 0 1"/><limit {limits} velocity="100"/></joint>"#
-        )
-    };
-    format!(
-        r#"<robot name="saff"><link name="world"/>{}{}{}{}</robot>"#,
-        link("trunk", m_trunk),
-        link("foot", m_foot),
-        joint(
-            "trunk_z",
-            "world",
-            "trunk",
-            r#"lower="-100" upper="100" effort="0""#
-        ),
-        joint(
-            "foot_z",
-            "trunk",
-            "foot",
-            r#"lower="-2.5" upper="0" effort="5000""#
-        ),
-    )
+/// `models/saff.urdf`: the SAFF model (a 40 kg trunk on a vertical prismatic joint on the
+/// world, a 10 kg foot on a vertical prismatic joint on the trunk, both point masses).
+pub const SAFF_URDF: &str = include_str!("../../../models/saff.urdf");
+
+/// The built-in SAFF model: [`SAFF_URDF`] with the trunk's and the foot's masses replaced.
+/// Both are point masses at their joint frames, so the mass is the only inertial term to
+/// change.
+pub fn builtin_saff_model(m_trunk: f64, m_foot: f64) -> Result<Model, ModelError> {
+    let options = LoadOptions::new(Root::Fixed);
+    let mut model = load_urdf_str(SAFF_URDF, Path::new("<built-in saff>"), options)?;
+    // Bodies in joint order: the trunk (on `trunk_z`), then the foot (on `foot_z`).
+    model.inertias[0].mass = m_trunk;
+    model.inertias[1].mass = m_foot;
+    Ok(model)
 }
 
 /// The SAFF model of a scenario and its two masses (read back from the model for a URDF).
 pub fn scenario_model(scenario: &SaffScenario) -> Result<(Model, SaffParams), RunError> {
     let model = match &scenario.model {
-        ModelSource::BuiltinSaff => {
-            let text = saff_urdf(scenario.m_trunk, scenario.m_foot);
-            load_urdf_str(
-                &text,
-                Path::new("<built-in saff>"),
-                LoadOptions::new(Root::Fixed),
-            )
-        }
+        ModelSource::BuiltinSaff => builtin_saff_model(scenario.m_trunk, scenario.m_foot),
         ModelSource::Urdf(path) => load_urdf(path, Root::Fixed),
     }
     .map_err(ScenarioModelError::from)?;

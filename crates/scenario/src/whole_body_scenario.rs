@@ -1,8 +1,9 @@
-//! Whole-body scenario files (TOML): any floating-base URDF standing on its feet in rapier,
-//! under whole-body RCF or the absolute-CoM baseline. A file with a `[robot]` table is one of
-//! these; unknown keys are rejected and every error names the file and the key.
+//! Whole-body scenario files (TOML, `kind = "whole-body"`): any floating-base URDF standing on
+//! its feet in rapier, under whole-body RCF or the absolute-CoM baseline. Unknown keys are
+//! rejected and every error names the file and the key.
 //!
 //! ```toml
+//! kind = "whole-body"
 //! model = "../models/biped.urdf"        # relative to this file
 //! root = "free-flyer"
 //! simulator = "rapier"
@@ -45,9 +46,13 @@
 //! ```
 
 use crate::loop_controller::ControllerKind;
-use crate::scenario::ScenarioError;
+use crate::scenario::{
+    check_steps, expect_kind, positive, rapier_substeps, read, toml_error, urdf_path,
+    ScenarioError, ScenarioKind,
+};
 use saffron_control::whole_body::{SamplingDesign, WholeBodyConfig, WholeBodyGains};
 use saffron_control::{ContactConstraints, Feedback, Saturation};
+use serde::de::IgnoredAny;
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -55,6 +60,9 @@ use std::path::{Path, PathBuf};
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct File {
+    /// `"whole-body"`, checked before this table is read.
+    #[serde(rename = "kind")]
+    _kind: IgnoredAny,
     model: String,
     #[serde(default = "free_flyer")]
     root: String,
@@ -236,13 +244,6 @@ pub struct WholeBodyScenario {
     pub perturbation: Perturbation,
 }
 
-/// Whether a scenario text is a whole-body one (it has a `[robot]` table).
-pub fn is_whole_body(text: &str) -> bool {
-    text.parse::<toml::Table>()
-        .map(|t| t.contains_key("robot"))
-        .unwrap_or(false)
-}
-
 impl WholeBodyScenario {
     /// The whole-body controller's configuration for this scenario.
     pub fn controller_config(&self) -> WholeBodyConfig {
@@ -259,37 +260,25 @@ impl WholeBodyScenario {
         }
     }
 
+    /// Reads and validates a scenario file of kind `"whole-body"`.
     pub fn load(path: &Path) -> Result<WholeBodyScenario, ScenarioError> {
-        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError {
-            path: path.into(),
-            message: format!("cannot read file: {e}"),
-        })?;
-        WholeBodyScenario::parse(&text, path)
+        WholeBodyScenario::parse(&read(path)?, path)
     }
 
+    /// Parses scenario text of kind `"whole-body"`; `path` names it in errors and anchors the
+    /// relative paths in it.
     pub fn parse(text: &str, path: &Path) -> Result<WholeBodyScenario, ScenarioError> {
-        let file: File =
-            toml::from_str(text).map_err(|e| crate::scenario::toml_error(text, path, &e))?;
-        let err = |message: String| ScenarioError {
-            path: path.into(),
-            message,
-        };
-        let positive = |key: &str, v: f64| {
-            if v.is_finite() && v > 0.0 {
-                Ok(v)
-            } else {
-                Err(err(format!("{key} = {v} must be a positive number")))
-            }
-        };
+        expect_kind(text, path, ScenarioKind::WholeBody)?;
+        WholeBodyScenario::from_text(text, path)
+    }
+
+    /// Parses scenario text whose `kind` is known to be `"whole-body"`.
+    pub(crate) fn from_text(text: &str, path: &Path) -> Result<WholeBodyScenario, ScenarioError> {
+        let file: File = toml::from_str(text).map_err(|e| toml_error(text, path, &e))?;
+        let err = |message: String| ScenarioError::new(path, message);
+        let positive = |key: &str, v: f64| positive(path, key, v);
         let directory = path.parent().unwrap_or(Path::new("."));
-        let model = directory.join(&file.model);
-        if !model.is_file() {
-            return Err(err(format!(
-                "model = \"{}\": no such URDF file ({})",
-                file.model,
-                model.display()
-            )));
-        }
+        let model = urdf_path(path, &file.model)?;
         if file.root != "free-flyer" {
             return Err(err(format!(
                 "root = \"{}\": whole-body scenarios need \"free-flyer\"",
@@ -304,7 +293,7 @@ impl WholeBodyScenario {
         }
         let dt = positive("dt", file.dt)?;
         let duration = positive("duration", file.duration)?;
-        crate::scenario::check_steps(dt, duration).map_err(err)?;
+        check_steps(dt, duration).map_err(err)?;
         if file.robot.sole_offset.iter().any(|x| !x.is_finite()) {
             return Err(err("[robot] sole_offset must be finite".into()));
         }
@@ -385,7 +374,7 @@ impl WholeBodyScenario {
             model,
             duration,
             dt,
-            substeps: crate::scenario::rapier_substeps(path, true, file.substeps)?,
+            substeps: rapier_substeps(path, true, file.substeps)?,
             feet: file.robot.feet,
             sole,
             sole_offset: file.robot.sole_offset,

@@ -51,7 +51,9 @@ fn upright(row: &WholeBodyRow) -> bool {
         && row.com_velocity.norm() < 0.05
 }
 
-/// Judges a run: it stands again when [`upright`] holds over its whole last second.
+/// Judges a run: it stands again when the criterion's conditions ([`CRITERION`]: base tilt
+/// under 10°, only the feet on the ground and at least one of them, the CoM over the support
+/// polygon and slower than 5 cm/s) hold over its whole last second.
 pub fn outcome(run: &WholeBodyRun, weight: f64, drop: f64, dt: f64) -> Outcome {
     let Some(last) = run.rows.last() else {
         return Outcome::default();

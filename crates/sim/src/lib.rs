@@ -9,6 +9,11 @@
 //! ground that can break away to a lower ground. The control policy runs inside every integrator
 //! stage (continuous-time control) and contact events are located in time, so the trajectory
 //! converges at fourth order in the step size.
+//!
+//! [`rapier`] simulates any `saffron_multibody::Model` as a reduced-coordinate multibody with
+//! contact shapes on a ground that can break away; [`standing`] places a robot on its soles
+//! there, for a control loop of one's own. Scenario files and the runs with a controller in the
+//! loop are the `saffron-scenario` crate's.
 
 pub mod rapier;
 pub mod saff;

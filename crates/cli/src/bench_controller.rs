@@ -27,7 +27,7 @@ const IMPACT_WINDOW: f64 = 0.05;
 /// (no foot touches after the break), `2` impact (the first [`IMPACT_WINDOW`] after the first
 /// touchdown that follows the flight), `3` anything else (standing again, one foot down).
 fn phases(
-    rows: &[saffron_sim::whole_body_run::WholeBodyRow],
+    rows: &[saffron_scenario::whole_body_run::WholeBodyRow],
     breaks_at: Option<f64>,
 ) -> Vec<usize> {
     let mut touchdown: Option<f64> = None;

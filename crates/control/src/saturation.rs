@@ -63,7 +63,8 @@ pub fn serial_chains(model: &Model, actuated: &[usize]) -> Vec<usize> {
     let mut chain_of_dof: Vec<Option<usize>> = vec![None; model.nv];
     let mut chains = 0;
     for &dof in actuated {
-        let inherited = model.dof_parent(dof)
+        let inherited = model
+            .dof_parent(dof)
             .filter(|&parent| children[parent] == 1)
             .and_then(|parent| chain_of_dof[parent]);
         chain_of_dof[dof] = Some(inherited.unwrap_or_else(|| {

@@ -6,6 +6,7 @@
 //! 1e-12 m leaves a margin of 10–100. Event times are located to 1e-12 s; tolerances of 1e-9 s
 //! leave three orders of margin.
 
+use super::model::accelerations;
 use super::*;
 
 const M1: f64 = 40.0;

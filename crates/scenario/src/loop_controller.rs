@@ -23,7 +23,8 @@ use saffron_control::{
 use saffron_multibody::{Data, Model};
 use saffron_qp::QpStatus;
 
-/// Confirmation delay of the contact detector, s: the baselines' tuned value. The rule is
+/// Default confirmation delay of the contact detector, s (a scenario's
+/// `[controller] detection_delay` overrides it): the baselines' value tuned on the biped. The rule is
 /// the shortest delay of 10, 20 and 30 ms with which `inverse-dynamics` stands again in
 /// ≥ 95 % of the benchmark's perturbed trials at drop 0: with 10 ms (the detector's
 /// default) 18 of 20, a foot that starts in the air is declared lost before it lands; with
@@ -97,20 +98,22 @@ pub enum LoopController {
 }
 
 impl LoopController {
-    /// The controller of `kind` at the nominal state `q` at rest.
+    /// The controller of `kind` at the nominal state `q` at rest; the baselines that detect
+    /// contacts confirm a change after `detection_delay` s.
     pub fn new(
         model: &Model,
         data: &mut Data,
         config: &WholeBodyConfig,
         kind: ControllerKind,
         q: &[f64],
+        detection_delay: f64,
     ) -> Result<LoopController, ControlError> {
         let rest = vec![0.0; model.nv];
         let feet = config.feet.len();
         let detector = || {
             let threshold =
                 ContactDetector::default_threshold(model.total_mass(), -model.gravity.z);
-            ContactDetector::new(feet, threshold, DETECTION_DELAY)
+            ContactDetector::new(feet, threshold, detection_delay)
         };
         let Some(task_force) = kind.whole_body() else {
             let gains = InverseDynamicsGains::matching(&config.gains, model.total_mass());

@@ -316,6 +316,25 @@ mod tests {
     }
 
     #[test]
+    fn the_detection_delay_is_read_from_the_controller_table_and_defaults_to_20_ms() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
+        let read = |name: &str| {
+            let path = dir.join(name);
+            let text = std::fs::read_to_string(&path).unwrap();
+            WholeBodyScenario::parse(&text, &path)
+        };
+        assert_eq!(read("g1_fall.toml").unwrap().detection_delay, 0.03);
+        let biped = read("biped_fall.toml").unwrap();
+        assert_eq!(biped.detection_delay, crate::loop_controller::DETECTION_DELAY);
+        let path = dir.join("biped_fall.toml");
+        let text = std::fs::read_to_string(&path)
+            .unwrap()
+            .replacen("[controller]\n", "[controller]\ndetection_delay = -0.01\n", 1);
+        let message = WholeBodyScenario::parse(&text, &path).unwrap_err().to_string();
+        assert!(message.contains("[controller] detection_delay"), "{message}");
+    }
+
+    #[test]
     fn errors_in_the_other_keys_keep_their_line() {
         let text = SAFF.replace("stiffness = 5000.0", "stiffness = 5000.0\ngain = 1.0");
         let message = error(&text);

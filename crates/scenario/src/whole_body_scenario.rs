@@ -34,6 +34,8 @@
 //! max_flight_gain = 10.0                 # the consistent law's flight gain bound (≥ 1)
 //! saturation = "per-chain"               # or "per-joint" (default): how the passive feedback
 //!                                        # meets the torque limits (see control::saturation)
+//! detection_delay = 0.02                 # s, the contact detector's confirmation delay
+//!                                        # (rcf-switching, inverse-dynamics; default 0.02)
 //! [reference]
 //! com_sine = { axis = "y", amplitude = 0.03, frequency = 0.5 }
 //! [ground]
@@ -143,6 +145,7 @@ struct ControllerTable {
     feedback: Option<String>,
     max_flight_gain: Option<f64>,
     saturation: Option<String>,
+    detection_delay: Option<f64>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -238,6 +241,10 @@ pub struct WholeBodyScenario {
     pub locked_angles: BTreeMap<String, f64>,
     pub controller: ControllerKind,
     pub gains: WholeBodyGains,
+    /// Confirmation delay of the contact detector of `rcf-switching` and
+    /// `inverse-dynamics`, s (`[controller] detection_delay`, default
+    /// [`crate::loop_controller::DETECTION_DELAY`]).
+    pub detection_delay: f64,
     pub com_sine: Option<ComSine>,
     /// `(breaks_at, drop)`, or firm ground.
     pub ground: Option<(f64, f64)>,
@@ -326,6 +333,10 @@ impl WholeBodyScenario {
             ))
         })?;
         let gains = gains(&file.controller, &positive, &err)?;
+        let detection_delay = match file.controller.detection_delay {
+            Some(delay) => positive("[controller] detection_delay", delay)?,
+            None => crate::loop_controller::DETECTION_DELAY,
+        };
         let com_sine = match file.reference.and_then(|r| r.com_sine) {
             Some(s) if s.amplitude.is_finite() && s.frequency.is_finite() => Some(s),
             Some(_) => {
@@ -391,6 +402,7 @@ impl WholeBodyScenario {
             locked_angles: file.robot.locked_angles,
             controller,
             gains,
+            detection_delay,
             com_sine,
             ground,
             perturbation: Perturbation {

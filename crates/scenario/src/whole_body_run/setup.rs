@@ -107,8 +107,15 @@ impl Setup {
     ) -> Result<LoopController, RunError> {
         let config = self.controller_config(scenario);
         let q = self.q_nominal.as_slice();
-        let mut controller = LoopController::new(&self.model, data, &config, kind, q)
-            .map_err(|e| controller_error(scenario, e))?;
+        let mut controller = LoopController::new(
+            &self.model,
+            data,
+            &config,
+            kind,
+            q,
+            scenario.detection_delay,
+        )
+        .map_err(|e| controller_error(scenario, e))?;
         let delta = self.stance_displacement(data);
         controller.shift_absolute_references(&self.model, data, self.q.as_slice(), delta);
         Ok(controller)

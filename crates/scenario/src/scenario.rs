@@ -325,13 +325,23 @@ mod tests {
         };
         assert_eq!(read("g1_fall.toml").unwrap().detection_delay, 0.03);
         let biped = read("biped_fall.toml").unwrap();
-        assert_eq!(biped.detection_delay, crate::loop_controller::DETECTION_DELAY);
+        assert_eq!(
+            biped.detection_delay,
+            crate::loop_controller::DETECTION_DELAY
+        );
         let path = dir.join("biped_fall.toml");
-        let text = std::fs::read_to_string(&path)
-            .unwrap()
-            .replacen("[controller]\n", "[controller]\ndetection_delay = -0.01\n", 1);
-        let message = WholeBodyScenario::parse(&text, &path).unwrap_err().to_string();
-        assert!(message.contains("[controller] detection_delay"), "{message}");
+        let text = std::fs::read_to_string(&path).unwrap().replacen(
+            "[controller]\n",
+            "[controller]\ndetection_delay = -0.01\n",
+            1,
+        );
+        let message = WholeBodyScenario::parse(&text, &path)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            message.contains("[controller] detection_delay"),
+            "{message}"
+        );
     }
 
     #[test]

@@ -531,11 +531,11 @@ fn robustness_needs_a_breaking_ground() {
     );
 }
 
-#[test]
-fn controller_bench_reports_cycle_times_and_paths_as_json() {
+/// `saffron bench scenarios/NAME --json --rounds 1`, which must succeed, as JSON.
+fn bench_json(name: &str) -> serde_json::Value {
     let out = saffron(&[
         "bench",
-        &repo("scenarios/biped_sine.toml"),
+        &repo(&format!("scenarios/{name}")),
         "--json",
         "--rounds",
         "1",
@@ -546,7 +546,12 @@ fn controller_bench_reports_cycle_times_and_paths_as_json() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+#[test]
+fn controller_bench_reports_cycle_times_and_paths_as_json() {
+    let v = bench_json("biped_sine.toml");
     assert_eq!(v["states"], 4001);
     let median = v["cycle_median_us"].as_f64().unwrap();
     let p99 = v["cycle_p99_us"].as_f64().unwrap();
@@ -583,20 +588,7 @@ fn controller_bench_reports_cycle_times_and_paths_as_json() {
 
 #[test]
 fn controller_bench_splits_a_fall_into_double_support_flight_and_impact() {
-    let out = saffron(&[
-        "bench",
-        &repo("scenarios/biped_fall.toml"),
-        "--json",
-        "--rounds",
-        "1",
-    ]);
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let v = bench_json("biped_fall.toml");
     let by_phase = &v["cycle_by_phase"];
     // The ground breaks at 1 s (1000 states of 1 ms before it); the impact is the first 50 ms
     // after the touchdown that ends the flight.

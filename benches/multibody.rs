@@ -77,7 +77,7 @@ fn multibody(c: &mut Criterion) {
     bench(c, "jacobians", m, s, |m, d, s| {
         mb::compute_joint_jacobians(m, d, s.q.as_slice())
     });
-    let mut jacobian = Matrix6xX::zeros(model.nv);
+    let mut jacobian = Matrix6xX::zeros(model.nv());
     let foot = model.frame_id("left_ankle_roll_link").expect("foot frame");
     bench(c, "frame_jacobian", m, s, |m, d, s| {
         mb::compute_joint_jacobians(m, d, s.q.as_slice());
@@ -104,7 +104,7 @@ fn multibody(c: &mut Criterion) {
         mb::crba(m, d, s.q.as_slice());
         mb::cholesky::decompose(m, d);
     });
-    let mut out = vec![0.0; model.nq];
+    let mut out = vec![0.0; model.nq()];
     bench(c, "integrate", m, s, |m, _, s| {
         mb::integrate(m, s.q.as_slice(), s.v.as_slice(), 1e-3, &mut out)
     });

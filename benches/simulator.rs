@@ -26,7 +26,7 @@ fn rapier_steps(c: &mut Criterion) {
             .expect("controller builds");
         let mut sim = initial.simulator(&scenario).expect("simulator builds");
         let actuated = actuated_dofs(model);
-        let mut tau = vec![0.0; model.nv];
+        let mut tau = vec![0.0; model.nv()];
         c.bench_function(
             &format!("biped_standing_rapier_step_{substeps}_substeps"),
             |b| {

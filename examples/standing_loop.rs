@@ -24,11 +24,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let j = model
                 .joint_id(&format!("{side}_{joint}_joint"))
                 .ok_or("no such joint")?;
-            q0[model.joints[j].idx_q] = angle;
+            q0[model.joints()[j].idx_q] = angle;
         }
     }
     let q0 = stand_on_ground(&model, q0.as_slice(), feet[0])?;
-    let v0 = vec![0.0; model.nv];
+    let v0 = vec![0.0; model.nv()];
 
     let config = WholeBodyConfig::standing(&feet, sole);
     let mut controller = WholeBodyController::new(
@@ -47,7 +47,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let (amplitude, frequency) = (0.02, 0.5);
     let w = TAU * frequency;
     let actuated = controller.actuated_dofs().to_vec();
-    let mut tau = vec![0.0; model.nv];
+    let mut tau = vec![0.0; model.nv()];
     let mut worst_error: f64 = 0.0;
     for step in 0..4000 {
         let t = sim.time();

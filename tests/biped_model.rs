@@ -35,8 +35,8 @@ fn placements(model: &Model, data: &mut Data, q: &[f64]) {
 fn has_25_revolute_joints_and_nv_31() {
     let model = biped();
     assert!(model.is_floating());
-    assert_eq!(model.nv, 31);
-    assert_eq!(model.nq, 32);
+    assert_eq!(model.nv(), 31);
+    assert_eq!(model.nq(), 32);
     assert_eq!(model.njoints(), 26, "root + 25");
     let mut expected = vec!["waist_yaw_joint", "neck_yaw_joint", "neck_pitch_joint"]
         .into_iter()
@@ -64,7 +64,7 @@ fn has_25_revolute_joints_and_nv_31() {
             .joint_id(name)
             .unwrap_or_else(|| panic!("joint {name} missing"));
         assert!(
-            matches!(model.joints[id].kind, JointKind::Revolute { .. }),
+            matches!(model.joints()[id].kind, JointKind::Revolute { .. }),
             "{name} revolute"
         );
     }
@@ -98,14 +98,14 @@ fn leg_joints_follow_the_specified_chain_and_axes() {
         for (j, axis) in chain {
             let name = format!("{side}_{j}_joint");
             let id = model.joint_id(&name).unwrap();
-            assert_eq!(model.joints[id].parent, parent, "{name} parent");
-            match model.joints[id].kind {
+            assert_eq!(model.joints()[id].parent, parent, "{name} parent");
+            match model.joints()[id].kind {
                 JointKind::Revolute { axis: a } => assert_eq!(a.into_inner(), axis, "{name}"),
                 other => panic!("{name}: {other:?}"),
             }
             parent = Some(id);
         }
-        let sole = &model.frames[frame(&model, &format!("{side}_sole"))];
+        let sole = &model.frames()[frame(&model, &format!("{side}_sole"))];
         assert_eq!(sole.body, parent, "{side}_sole on the ankle_roll body");
     }
 }
@@ -120,7 +120,7 @@ fn total_mass_is_that_of_a_small_humanoid() {
 #[test]
 fn every_joint_has_positive_effort_and_velocity_and_limits_around_zero() {
     let model = biped();
-    for joint in &model.joints[1..] {
+    for joint in &model.joints()[1..] {
         let l = joint.limits;
         assert!(l.effort > 0.0, "{}: effort {}", joint.name, l.effort);
         assert!(l.velocity > 0.0, "{}: velocity {}", joint.name, l.velocity);
@@ -137,7 +137,7 @@ fn every_joint_has_positive_effort_and_velocity_and_limits_around_zero() {
 #[test]
 fn body_inertias_are_physical_with_margin() {
     let model = biped();
-    for (joint, inertia) in model.joints.iter().zip(&model.inertias) {
+    for (joint, inertia) in model.joints().iter().zip(model.inertias()) {
         assert!(inertia.mass > 0.0, "{}: mass", joint.name);
         let mut moments = inertia.rotational.symmetric_eigenvalues();
         moments.as_mut_slice().sort_by(f64::total_cmp);
@@ -200,7 +200,7 @@ fn each_foot_has_a_sole_box_whose_bottom_face_is_the_sole_frame() {
     assert_eq!(shapes.len(), 2, "only the feet collide");
     for side in SIDES {
         let body = model.joint_id(&format!("{side}_ankle_roll_joint")).unwrap();
-        let sole = &model.frames[frame(&model, &format!("{side}_sole"))];
+        let sole = &model.frames()[frame(&model, &format!("{side}_sole"))];
         let shape = shapes
             .iter()
             .find(|s| s.body == Some(body))

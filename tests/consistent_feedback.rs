@@ -75,7 +75,7 @@ fn consistent_feedback_is_exact_in_stance_and_positive_in_flight() {
             &mut torque,
         )
         .expect("the CoM and trunk are controllable in double support");
-        let mut generalized = DVector::zeros(model.nv);
+        let mut generalized = DVector::zeros(model.nv());
         for (i, &dof) in inner.actuated_dofs().iter().enumerate() {
             generalized[dof] = torque[i];
         }

@@ -68,7 +68,7 @@ fn kinetic_energy_is_half_v_m_v() {
         let m = mb::crba(model, data, q).clone();
         let vv = DVector::from_column_slice(v);
         let quadratic = 0.5 * vv.dot(&(&m * &vv));
-        mb::forward_kinematics(model, data, q, v, &vec![0.0; model.nv]);
+        mb::forward_kinematics(model, data, q, v, &vec![0.0; model.nv()]);
         let energy = mb::kinetic_energy(model, data);
         assert!(
             (quadratic - energy).abs() <= 1e-12 * energy.max(1.0),
@@ -87,7 +87,7 @@ fn com_jacobian_inverse_inertia_is_identity_over_mass_for_free_floating_robots()
         mb::cholesky::decompose(model, data);
         let j = mb::com_jacobian(model, data, q).clone();
         // M⁻¹ J_comᵀ column by column through the sparse factorization.
-        let mut minv_jt = DMatrix::zeros(model.nv, 3);
+        let mut minv_jt = DMatrix::zeros(model.nv(), 3);
         for c in 0..3 {
             let mut x: Vec<f64> = j.row(c).iter().copied().collect();
             mb::cholesky::solve_in_place(model, data, &mut x);
@@ -136,7 +136,7 @@ fn prismatic_root_option_equals_a_urdf_prismatic_joint() {
         saffron::multibody::load_urdf_str(&floating, std::path::Path::new("saff-rooted"), options)
             .unwrap();
     let urdf = load_fixture_model(&fixture("saff"));
-    assert_eq!(rooted.joints[0].name, "root_joint");
+    assert_eq!(rooted.joints()[0].name, "root_joint");
     let (mut a, mut b) = (Data::new(&rooted), Data::new(&urdf));
     for q in [[0.3, -0.8], [1.2, -1.1]] {
         assert_eq!(mb::crba(&rooted, &mut a, &q), mb::crba(&urdf, &mut b, &q));
@@ -159,7 +159,7 @@ fn gravity_from_subtrees_is_the_rnea_gravity() {
         mb::com_jacobian(model, data, q);
         let subtrees = mb::com::gravity_torques_from_subtrees(model, data).clone();
         assert!((&subtrees - &rnea).amax() < 1e-12 * scale, "{name}");
-        let rest = vec![0.0; model.nv];
+        let rest = vec![0.0; model.nv()];
         saffron::tasks::update_dynamics(model, data, q, &rest);
         assert!(
             (&data.gravity_torques - &rnea).amax() < 1e-12 * scale,

@@ -16,7 +16,7 @@ fn chain_of_joints(model: &Model, names: &[&str]) -> Vec<usize> {
         .iter()
         .map(|name| {
             let joint = model.joint_id(name).unwrap_or_else(|| panic!("{name}"));
-            let dof = model.joints[joint].idx_v;
+            let dof = model.joints()[joint].idx_v;
             chains[actuated.iter().position(|&d| d == dof).unwrap()]
         })
         .collect()

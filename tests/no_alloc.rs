@@ -52,9 +52,9 @@ fn algorithms_and_control_cycles_allocate_nothing() {
     let v = mb::random_tangent(&model, &mut rng, 1.0);
     let tau = mb::random_tangent(&model, &mut rng, 10.0);
     let (q, v, tau) = (q.as_slice(), v.as_slice(), tau.as_slice());
-    let mut jacobian = Matrix6xX::zeros(model.nv);
-    let mut q_next = vec![0.0; model.nq];
-    let mut x = vec![1.0; model.nv];
+    let mut jacobian = Matrix6xX::zeros(model.nv());
+    let mut q_next = vec![0.0; model.nq()];
+    let mut x = vec![1.0; model.nv()];
     let foot = model.frame_id("left_ankle_roll_link").unwrap();
     let n = allocations_during(|| {
         mb::forward_kinematics(&model, &mut data, q, v, v);

@@ -72,9 +72,14 @@ impl Worst {
 }
 
 fn check_joint_layout(model: &Model, f: &RobotFixture) {
-    assert_eq!((model.nq, model.nv), (f.nq, f.nv), "{}: nq, nv", f.robot);
+    assert_eq!(
+        (model.nq(), model.nv()),
+        (f.nq, f.nv),
+        "{}: nq, nv",
+        f.robot
+    );
     let ours: Vec<_> = model
-        .joints
+        .joints()
         .iter()
         .map(|j| {
             (
@@ -94,7 +99,7 @@ fn check_joint_layout(model: &Model, f: &RobotFixture) {
         .collect();
     assert_eq!(ours, theirs, "{}: joint order and layout", f.robot);
     let mut mimic: Vec<_> = model
-        .joints
+        .joints()
         .iter()
         .filter(|j| j.mimic.is_some())
         .map(|j| j.name.clone())
@@ -109,7 +114,7 @@ fn check_joint_layout(model: &Model, f: &RobotFixture) {
 /// sign (q and −q are the same rotation).
 fn configuration_error(model: &Model, ours: &[f64], theirs: &[f64]) -> f64 {
     let mut ours = ours.to_vec();
-    for joint in &model.joints {
+    for joint in model.joints() {
         let iq = joint.idx_q;
         match joint.kind {
             JointKind::Continuous { .. } => {
@@ -142,8 +147,8 @@ fn cross_validate(robot: &str) {
     let mut data = Data::new(&model);
     let mut worst = Worst::default();
     worst.record("total_mass", &[model.total_mass()], &[f.total_mass]);
-    let mut jacobian = Matrix6xX::zeros(model.nv);
-    let mut q_next = vec![0.0; model.nq];
+    let mut jacobian = Matrix6xX::zeros(model.nv());
+    let mut q_next = vec![0.0; model.nq()];
     for s in &f.states {
         let (q, v, a, tau) = (&s.q[..], &s.v[..], &s.a[..], &s.tau[..]);
         worst.record_matrix(
@@ -225,7 +230,7 @@ fn cross_validate(robot: &str) {
         }
         assert_eq!(
             s.frames.len(),
-            model.frames.len(),
+            model.frames().len(),
             "{robot}: one frame per URDF link"
         );
         mb::integrate(&model, q, v, s.integrate.dt, &mut q_next);

@@ -50,15 +50,15 @@ fn dynamics(name: &str, urdf: &str, root: &str, model: &Model, seed: u64) -> Val
     let (q, v, a, tau) = (q.as_slice(), v.as_slice(), a.as_slice(), tau.as_slice());
     let mut data = Data::new(model);
     let mut frames = serde_json::Map::new();
-    let picked = [1.min(model.frames.len() - 1), model.frames.len() - 1];
+    let picked = [1.min(model.frames().len() - 1), model.frames().len() - 1];
     for &id in &picked {
-        let mut jacobian = Matrix6xX::zeros(model.nv);
+        let mut jacobian = Matrix6xX::zeros(model.nv());
         mb::compute_frame_jacobian(model, &mut data, q, id, &mut jacobian);
         mb::forward_kinematics_positions(model, &mut data, q);
         mb::update_frame_placements(model, &mut data);
         let placement = data.o_m_f[id];
         frames.insert(
-            model.frames[id].name.clone(),
+            model.frames()[id].name.clone(),
             json!({
                 "rotation": rows(&placement.rotation),
                 "translation": vector(placement.translation.as_slice()),
@@ -66,9 +66,9 @@ fn dynamics(name: &str, urdf: &str, root: &str, model: &Model, seed: u64) -> Val
             }),
         );
     }
-    let mut q_next = vec![0.0; model.nq];
+    let mut q_next = vec![0.0; model.nq()];
     mb::integrate(model, q, v, 0.01, &mut q_next);
-    let zero = vec![0.0; model.nv];
+    let zero = vec![0.0; model.nv()];
     mb::forward_kinematics(model, &mut data, q, v, &zero);
     let kinetic_energy = mb::kinetic_energy(model, &data);
     json!({
@@ -102,7 +102,7 @@ pub fn crouched_biped(model: &Model) -> DVector<f64> {
     for side in ["left", "right"] {
         for (joint, angle) in [("hip_pitch", -0.3), ("knee", 0.6), ("ankle_pitch", -0.3)] {
             let j = model.joint_id(&format!("{side}_{joint}_joint")).unwrap();
-            q[model.joints[j].idx_q] = angle;
+            q[model.joints()[j].idx_q] = angle;
         }
     }
     stand_on_ground(model, q.as_slice(), "left_sole").unwrap()
@@ -114,7 +114,7 @@ fn controller() -> Value {
     let model = load_urdf(repo_path("models/biped.urdf"), Root::FreeFlyer).unwrap();
     let mut data = Data::new(&model);
     let q0 = crouched_biped(&model);
-    let rest = vec![0.0; model.nv];
+    let rest = vec![0.0; model.nv()];
     let feet = ["left_sole", "right_sole"];
     let config = WholeBodyConfig::standing(&feet, (0.20, 0.12));
     let mut controller = WholeBodyController::new(
@@ -132,10 +132,10 @@ fn controller() -> Value {
         .clone();
     let mut cycles = Vec::new();
     for k in 0..5 {
-        let v: Vec<f64> = (0..model.nv)
+        let v: Vec<f64> = (0..model.nv())
             .map(|i| 0.05 * ((i + 3 * k) as f64).sin())
             .collect();
-        let mut q = vec![0.0; model.nq];
+        let mut q = vec![0.0; model.nq()];
         mb::integrate(&model, q0.as_slice(), &v, 0.02 * k as f64, &mut q);
         let mut com = com0.clone();
         com[1] += 0.005 * k as f64;

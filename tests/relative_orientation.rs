@@ -20,8 +20,8 @@ fn sole_to_sole_orientation_is_the_ankle_roll_however_small() {
     let task = Task::relative_orientation(&model, "left_sole", "right_sole").unwrap();
     let mut state = TaskState::new(&model, &task);
     let mut data = Data::new(&model);
-    let roll = model.joints[model.joint_id("left_ankle_roll_joint").unwrap()].idx_q;
-    let v = vec![0.0; model.nv];
+    let roll = model.joints()[model.joint_id("left_ankle_roll_joint").unwrap()].idx_q;
+    let v = vec![0.0; model.nv()];
     let mut rng = StdRng::seed_from_u64(3);
     let mut checked = 0;
     for _ in 0..50 {

@@ -37,7 +37,7 @@ fn relative_com_to_frame_tasks_feel_no_gravity_on_free_floating_robots() {
                 "{robot}: T_com τ_g"
             );
             // Frames on moving bodies only (a frame on the base link is still a valid target).
-            for frame in model.frames.iter().filter(|f| f.body.is_some()) {
+            for frame in model.frames().iter().filter(|f| f.body.is_some()) {
                 let task = Task::relative_com_to_frame(&model, &frame.name, &[0, 1, 2]).unwrap();
                 let mut state = TaskState::new(&model, &task);
                 task.update_kinematics(&model, &data, q.as_slice(), v.as_slice(), &mut state);

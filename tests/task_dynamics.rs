@@ -69,7 +69,7 @@ fn task_inertia_and_pseudo_inverse_match_the_dense_oracle() {
         assert!(check(&model, &full, &format!("{robot} full posture")) < 1e-9);
         let partial = Task::joint_posture(&model, &joints[1..]).unwrap();
         assert!(check(&model, &partial, &format!("{robot} partial posture")) < 1e-9);
-        let frame = model.frames.last().unwrap().name.clone();
+        let frame = model.frames().last().unwrap().name.clone();
         let relative = Task::relative_com_to_frame(&model, &frame, &[0, 1, 2]).unwrap();
         assert!(
             check(
@@ -108,7 +108,7 @@ fn jacobian_rows_vanish_outside_their_supports_and_the_restricted_solve_is_the_f
                 let mut state = TaskState::new(&model, task);
                 task.update_kinematics(&model, &data, q.as_slice(), v.as_slice(), &mut state);
                 for (r, support) in state.supports.iter().enumerate() {
-                    for c in (0..model.nv).filter(|c| !support.contains(c)) {
+                    for c in (0..model.nv()).filter(|c| !support.contains(c)) {
                         assert_eq!(
                             state.jacobian[(r, c)],
                             0.0,

@@ -29,7 +29,7 @@ fn evaluate(model: &Model, task: &Task, q: &DVector<f64>, v: &DVector<f64>) -> [
 /// Largest relative deviation of `J v` and `J̇ v` from their central differences.
 fn deviation(model: &Model, task: &Task, q: &DVector<f64>, v: &DVector<f64>) -> f64 {
     let shifted = |sign: f64| {
-        let mut out = DVector::zeros(model.nq);
+        let mut out = DVector::zeros(model.nq());
         mb::integrate(
             model,
             q.as_slice(),
@@ -121,8 +121,8 @@ fn relative_tasks_do_not_see_where_the_base_is() {
             let mut turned = mb::random_configuration(&model, &mut rng);
             moved.rows_mut(0, 3).copy_from(&turned.rows(0, 3));
             turned
-                .rows_mut(7, model.nq - 7)
-                .copy_from(&q.rows(7, model.nq - 7));
+                .rows_mut(7, model.nq() - 7)
+                .copy_from(&q.rows(7, model.nq() - 7));
             let base_rotation = base_rotation(&q);
             for task in &tasks {
                 let [x, _, _] = evaluate(&model, task, &q, &v);

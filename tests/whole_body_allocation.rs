@@ -31,7 +31,7 @@ fn biped() -> Model {
 fn standing(model: &Model) -> (DVector<f64>, DVector<f64>) {
     let mut q = model.neutral();
     q[2] = 0.98;
-    (q, DVector::zeros(model.nv))
+    (q, DVector::zeros(model.nv()))
 }
 
 fn controller(model: &Model) -> TaskForceController {
@@ -147,7 +147,7 @@ fn standing_allocation_holds_the_weight_with_feet_that_do_not_accelerate() {
     let mut data = Data::new(&model);
     let (q, v) = standing(&model);
     let contact = &ctrl.contact_states()[0];
-    let mut generalized = DVector::zeros(model.nv);
+    let mut generalized = DVector::zeros(model.nv());
     for (i, &dof) in actuated_dofs(&model).iter().enumerate() {
         generalized[dof] = tau[i];
     }

@@ -303,7 +303,7 @@ fn scenario_locked_joints_weld_at_load() {
     };
     let scenario = with_locks("[\"*_hand_*\"]");
     let setup = saffron::scenario::whole_body_run::setup(&scenario).unwrap();
-    assert_eq!(setup.model.nv, 35);
+    assert_eq!(setup.model.nv(), 35);
     let mut data = saffron::multibody::Data::new(&setup.model);
     setup
         .controller(&scenario, WholeBodyKind::Rcf, &mut data)

@@ -37,7 +37,7 @@ impl WeldedSoles {
         WeldedSoles {
             data,
             soles,
-            jacobian: Matrix6xX::zeros(model.nv),
+            jacobian: Matrix6xX::zeros(model.nv()),
         }
     }
 
@@ -49,7 +49,7 @@ impl WeldedSoles {
         tau: &DVector<f64>,
         dt: f64,
     ) {
-        let (nv, nc) = (model.nv, 6 * self.soles.len());
+        let (nv, nc) = (model.nv(), 6 * self.soles.len());
         let mass = mb::crba(model, &mut self.data, q.as_slice()).clone();
         let h = mb::nonlinear_effects(model, &mut self.data, q.as_slice(), v.as_slice()).clone();
         mb::compute_joint_jacobians(model, &mut self.data, q.as_slice());
@@ -97,7 +97,7 @@ fn trunk_pitch_after_kick(stiffness_cap: f64, dt: f64) -> (f64, f64) {
         .controller(&scenario, WholeBodyKind::Rcf, &mut data)
         .unwrap();
     let mut q = setup.q_nominal.clone();
-    let mut v = DVector::from_fn(model.nv, |i, _| {
+    let mut v = DVector::from_fn(model.nv(), |i, _| {
         if i < 6 {
             0.0
         } else {
@@ -106,7 +106,7 @@ fn trunk_pitch_after_kick(stiffness_cap: f64, dt: f64) -> (f64, f64) {
     });
     let mut soles = WeldedSoles::new(model, &setup, &q);
     let actuated = actuated_dofs(model);
-    let mut tau = DVector::zeros(model.nv);
+    let mut tau = DVector::zeros(model.nv());
     let (mut early, mut late): (f64, f64) = (0.0, 0.0);
     let steps = (10.0 / dt).round() as usize;
     for k in 0..steps {

@@ -13,7 +13,7 @@ pub fn repo_path(relative: &str) -> PathBuf {
 /// Two frames on bodies that move relative to each other: the last frame of the model (a
 /// limb's end) and the one nearest the middle of the frame list that is on another body.
 pub fn far_and_near_frames(model: &Model) -> (&str, &str) {
-    let frames: Vec<_> = model.frames.iter().filter(|f| f.body.is_some()).collect();
+    let frames: Vec<_> = model.frames().iter().filter(|f| f.body.is_some()).collect();
     let far = frames[frames.len() - 1];
     let middle = frames.len() / 2;
     let near = (middle..frames.len())
@@ -27,7 +27,7 @@ pub fn far_and_near_frames(model: &Model) -> (&str, &str) {
 /// The names of every joint but the root: the joints a posture task over the whole robot names.
 pub fn joints_below_root(model: &Model) -> Vec<&str> {
     model
-        .joints
+        .joints()
         .iter()
         .skip(1)
         .map(|j| j.name.as_str())

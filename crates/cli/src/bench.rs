@@ -147,14 +147,17 @@ pub fn run(args: &BenchArgs) -> Result<String, String> {
     if args.json {
         let out = json!({
             "robot": model.name, "urdf": args.model.display().to_string(), "root": args.root,
-            "nq": model.nq, "nv": model.nv, "states": args.states, "rounds": rounds,
+            "nq": model.nq(), "nv": model.nv(), "states": args.states, "rounds": rounds,
             "median_ns": medians,
         });
         return serde_json::to_string_pretty(&out).map_err(|e| e.to_string());
     }
     let mut text = format!(
         "{} (nq = {}, nv = {}), median ns per call over {} states\n",
-        model.name, model.nq, model.nv, args.states
+        model.name,
+        model.nq(),
+        model.nv(),
+        args.states
     );
     for (name, ns) in &medians {
         text += &format!("{name:<14} {ns:>10}\n");

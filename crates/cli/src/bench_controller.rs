@@ -179,7 +179,7 @@ pub fn run(
         "scenario": name.to_string(),
         "controller": scenario.controller.name(),
         "robot": model.name,
-        "nv": model.nv,
+        "nv": model.nv(),
         "states": states.len(),
         "rounds": rounds,
         "run_error": run.error,
@@ -213,7 +213,7 @@ pub fn run(
         "{name}: {} controller on {} (nv = {}), {} states × {rounds} rounds\n",
         scenario.controller.name(),
         model.name,
-        model.nv,
+        model.nv(),
         states.len()
     );
     text += &format!("cycle median {median} µs, p99 {p99} µs\n");

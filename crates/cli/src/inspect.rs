@@ -70,7 +70,7 @@ fn finite(what: &str, values: impl Iterator<Item = f64>) -> Result<(), String> {
 fn joints(model: &Model) -> Value {
     Value::Array(
         model
-            .joints
+            .joints()
             .iter()
             .map(|j| {
                 json!({
@@ -88,9 +88,9 @@ fn joints(model: &Model) -> Value {
 fn frames(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) -> Result<Value, String> {
     mb::compute_joint_jacobians(model, data, q);
     mb::update_frame_placements(model, data);
-    let mut jacobian = Matrix6xX::zeros(model.nv);
+    let mut jacobian = Matrix6xX::zeros(model.nv());
     let mut out = Map::new();
-    for (id, frame) in model.frames.iter().enumerate() {
+    for (id, frame) in model.frames().iter().enumerate() {
         mb::frame_jacobian(model, data, id, &mut jacobian);
         let placement = data.o_m_f[id];
         let what = |quantity: &str| format!("frame '{}' {quantity}", frame.name);
@@ -104,7 +104,7 @@ fn frames(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) -> Result<Value,
         );
     }
     mb::forward_kinematics_bias(model, data, q, v);
-    for (id, frame) in model.frames.iter().enumerate() {
+    for (id, frame) in model.frames().iter().enumerate() {
         let bias = mb::frame_bias_acceleration(model, data, id);
         let what = format!("frame '{}' bias_acceleration", frame.name);
         out[&frame.name]["bias_acceleration"] = vector(&what, &bias)?;
@@ -116,7 +116,7 @@ pub fn run(args: &InspectArgs) -> Result<String, String> {
     let model = load_model(&args.model, &args.root, &args.load)?;
     let file = args.model.display();
     let with_file = |e: String| format!("{file}: {e}");
-    let zeros = || DVector::zeros(model.nv);
+    let zeros = || DVector::zeros(model.nv());
     let check_q = |n, x: &[f64]| state::check_configuration(&model, n, x);
     let check_t = |n, x: &[f64]| state::check_tangent(&model, n, x);
     let q = state_vector("--q", args.q.as_deref(), model.neutral(), check_q).map_err(with_file)?;
@@ -153,8 +153,8 @@ fn dynamics(
 ) -> Result<String, String> {
     let mut out = Map::new();
     out.insert("robot".into(), json!(model.name));
-    out.insert("nq".into(), json!(model.nq));
-    out.insert("nv".into(), json!(model.nv));
+    out.insert("nq".into(), json!(model.nq()));
+    out.insert("nv".into(), json!(model.nv()));
     out.insert("total_mass".into(), json!(model.total_mass()));
     out.insert("joints".into(), joints(model));
     out.insert("q".into(), json!(q));
@@ -200,16 +200,16 @@ fn summary(model: &Model) -> String {
     let mut text = format!(
         "{}: nq = {}, nv = {}, total mass = {:.3} kg, {} frames\n{:<32} {:<11} {:>5} {:>5}  mimic\n",
         model.name,
-        model.nq,
-        model.nv,
+        model.nq(),
+        model.nv(),
         model.total_mass(),
-        model.frames.len(),
+        model.frames().len(),
         "joint",
         "type",
         "idx_q",
         "idx_v"
     );
-    for j in &model.joints {
+    for j in model.joints() {
         let mimic = j.mimic.as_ref().map_or(String::new(), |m| m.joint.clone());
         text += &format!(
             "{:<32} {:<11} {:>5} {:>5}  {mimic}\n",

@@ -79,7 +79,7 @@ fn biped_fall_replay_follows_the_robots_kinematics_and_is_self_contained() {
     // Every body's recorded pose is forward kinematics at the recorded q, to the quantization.
     let model = load_urdf(repo("models/biped.urdf"), Root::FreeFlyer).unwrap();
     let configuration = recording.configuration.as_ref().unwrap();
-    assert_eq!(configuration.names.len(), model.nq);
+    assert_eq!(configuration.names.len(), model.nq());
     assert_eq!(configuration.names[0], "root_joint.x");
     let poses = recording.decoded_poses().unwrap();
     assert!(
@@ -95,7 +95,7 @@ fn biped_fall_replay_follows_the_robots_kinematics_and_is_self_contained() {
         worst = worst.max((com - nalgebra::Vector3::from(recorded)).norm());
         for (b, body) in recording.bodies.iter().enumerate() {
             let frame = model.frame_id(&body.name).unwrap();
-            let placement = &data.o_m_i[model.frames[frame].body.unwrap()];
+            let placement = &data.o_m_i[model.frames()[frame].body.unwrap()];
             let p = &poses[f][b];
             let gap = (placement.translation - nalgebra::Vector3::new(p[0], p[1], p[2])).norm();
             worst = worst.max(gap);

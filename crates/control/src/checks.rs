@@ -8,7 +8,7 @@ use saffron_multibody::{Data, Model};
 use saffron_tasks::{Task, TaskGains, TaskReference};
 
 /// `model` has the `nv` the controller's buffers were sized for, `data` was built for
-/// `model`, `q` has `model.nq` entries and `v` `model.nv`.
+/// `model`, `q` has `model.nq()` entries and `v` `model.nv()`.
 pub(crate) fn check_sizes(
     built_nv: usize,
     model: &Model,
@@ -16,14 +16,14 @@ pub(crate) fn check_sizes(
     q: &[f64],
     v: &[f64],
 ) -> Result<(), ControlError> {
-    if model.nv != built_nv {
+    if model.nv() != built_nv {
         return Err(ControlError::ModelMismatch {
             expected: built_nv,
-            got: model.nv,
+            got: model.nv(),
         });
     }
     data.check_shape(model)?;
-    for (what, values, expected) in [("q", q, model.nq), ("v", v, model.nv)] {
+    for (what, values, expected) in [("q", q, model.nq()), ("v", v, model.nv())] {
         if values.len() != expected {
             return Err(ControlError::WrongLength {
                 what,

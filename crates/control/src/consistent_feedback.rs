@@ -73,7 +73,7 @@ impl ConsistentFeedback {
         max_flight_gain: f64,
     ) -> Self {
         let m: usize = tasks.iter().map(|&k| dims[k]).sum();
-        let nv = model.nv;
+        let nv = model.nv();
         ConsistentFeedback {
             tasks: tasks.to_vec(),
             blend: 1.0 / max_flight_gain.max(1.0),
@@ -117,7 +117,7 @@ impl ConsistentFeedback {
         if !solve_in_place(&mut self.phi, &mut self.force) {
             return Err(SingularStanceTasks);
         }
-        let nv = model.nv;
+        let nv = model.nv();
         let jt = self.actuated_jt.as_slice();
         for (r, &f) in self.force.iter().enumerate() {
             let column = &jt[r * nv..(r + 1) * nv];
@@ -139,7 +139,7 @@ impl ConsistentFeedback {
         contacts: &[TaskState],
         actuated: &[usize],
     ) -> &DMatrix<f64> {
-        let nv = model.nv;
+        let nv = model.nv();
         // Sᵀ S J_pᵀ: the chosen tasks' Jᵀ columns on the actuated DoFs only.
         self.actuated_jt.fill(0.0);
         let mut col = 0;

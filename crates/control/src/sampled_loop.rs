@@ -91,12 +91,12 @@ pub fn spectrum(
         Plant::Stance { contacts } if !contacts.is_empty() => {
             contact_null_space(model, contacts, q)
         }
-        _ => DMatrix::identity(model.nv, model.nv),
+        _ => DMatrix::identity(model.nv(), model.nv()),
     };
     // With the contacts welded, every step's velocity keeps them still and so, to first order,
     // does every position it reaches: B = diag(V, V) spans an invariant subspace (V a basis of
     // the motions that keep the contacts still, all motions in flight), and Bᵀ Φ B is Φ on it.
-    let (nv, k) = (model.nv, tangent.ncols());
+    let (nv, k) = (model.nv(), tangent.ncols());
     let mut basis = DMatrix::zeros(2 * nv, 2 * k);
     basis.view_mut((0, 0), (nv, k)).copy_from(&tangent);
     basis.view_mut((nv, k), (nv, k)).copy_from(&tangent);
@@ -109,7 +109,7 @@ pub fn spectrum(
 
 /// An orthonormal basis (nv × (nv − rank J_c)) of the velocities that keep the contacts still.
 fn contact_null_space(model: &Model, contacts: &[usize], q: &[f64]) -> DMatrix<f64> {
-    let nv = model.nv;
+    let nv = model.nv();
     let mut data = Data::new(model);
     mb::compute_joint_jacobians(model, &mut data, q);
     let mut jc = DMatrix::zeros(6 * contacts.len(), nv);
@@ -192,12 +192,12 @@ pub fn one_step_jacobian(
     policy: &mut impl Policy,
 ) -> Result<DMatrix<f64>, ControlError> {
     check_period(dt)?;
-    let nv = model.nv;
+    let nv = model.nv();
     let mut stepper = Stepper::new(model, plant);
     let (q_ref, v_ref) = stepper.step(policy, dt, q, v)?;
     let mut jacobian = DMatrix::zeros(2 * nv, 2 * nv);
     let mut tangent = vec![0.0; nv];
-    let mut q_start = vec![0.0; model.nq];
+    let mut q_start = vec![0.0; model.nq()];
     let mut v_start = v.to_vec();
     for column in 0..2 * nv {
         let mut sides = [DVector::zeros(2 * nv), DVector::zeros(2 * nv)];
@@ -248,8 +248,8 @@ impl<'m> Stepper<'m> {
             data: Data::new(&plant_model),
             plant_model,
             contacts,
-            tau: vec![0.0; model.nv],
-            frame_jacobian: Matrix6xX::zeros(model.nv),
+            tau: vec![0.0; model.nv()],
+            frame_jacobian: Matrix6xX::zeros(model.nv()),
         }
     }
 
@@ -263,7 +263,7 @@ impl<'m> Stepper<'m> {
         self.tau.fill(0.0);
         policy.torque(q, v, &mut self.tau)?;
         let v_next = self.next_velocity(q, v, dt)?;
-        let mut q_next = vec![0.0; self.model.nq];
+        let mut q_next = vec![0.0; self.model.nq()];
         mb::integrate(self.model, q, v_next.as_slice(), dt, &mut q_next);
         Ok((q_next, v_next.as_slice().to_vec()))
     }
@@ -282,7 +282,7 @@ impl<'m> Stepper<'m> {
         if self.contacts.is_empty() {
             return Ok(v0 + dt * mb::aba(model, data, q, v, &self.tau));
         }
-        let nv = model.nv;
+        let nv = model.nv();
         let rows = 6 * self.contacts.len();
         let mut kkt = DMatrix::zeros(nv + rows, nv + rows);
         let mut rhs = DVector::zeros(nv + rows);
@@ -330,7 +330,7 @@ impl<'m> Stepper<'m> {
 /// `out = q₁ ⊖ q₀` in the tangent space at `q₀`, to first order the inverse of
 /// [`mb::integrate`] (free-flyer: base-frame translation and the rotation's log).
 fn difference(model: &Model, q0: &[f64], q1: &[f64], out: &mut [f64]) {
-    for joint in &model.joints {
+    for joint in model.joints() {
         let (iq, iv) = (joint.idx_q, joint.idx_v);
         match joint.kind {
             JointKind::FreeFlyer => {

@@ -56,11 +56,11 @@ impl Saturation {
 /// lists them), numbered from 0: a chain starts at a DoF whose parent is not actuated or is a
 /// branch point of the tree (a DoF with more than one child), and runs down to the next one.
 pub fn serial_chains(model: &Model, actuated: &[usize]) -> Vec<usize> {
-    let mut children = vec![0usize; model.nv];
-    for parent in (0..model.nv).filter_map(|k| model.dof_parent(k)) {
+    let mut children = vec![0usize; model.nv()];
+    for parent in (0..model.nv()).filter_map(|k| model.dof_parent(k)) {
         children[parent] += 1;
     }
-    let mut chain_of_dof: Vec<Option<usize>> = vec![None; model.nv];
+    let mut chain_of_dof: Vec<Option<usize>> = vec![None; model.nv()];
     let mut chains = 0;
     for &dof in actuated {
         let inherited = model

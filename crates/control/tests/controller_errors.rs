@@ -75,7 +75,7 @@ fn task_force_cycle_rejects_data_of_another_model() {
         error,
         ControlError::Data(ShapeMismatch {
             what: "nv",
-            data: robot.model.nv,
+            data: robot.model.nv(),
             model: 2
         })
     );
@@ -93,13 +93,13 @@ fn task_force_cycle_rejects_a_model_other_than_its_own() {
     let robot = biped();
     let mut data = Data::new(&robot.model);
     let mut c = saff_controller(&model);
-    let (q, v) = (robot.q.as_slice(), vec![0.0; robot.model.nv]);
+    let (q, v) = (robot.q.as_slice(), vec![0.0; robot.model.nv()]);
     let error = c.torque(&robot.model, &mut data, q, &v).unwrap_err();
     assert_eq!(
         error,
         ControlError::ModelMismatch {
             expected: 2,
-            got: robot.model.nv
+            got: robot.model.nv()
         }
     );
 }
@@ -156,7 +156,7 @@ fn whole_body(
     config.gains.sampling = SamplingDesign::Fixed;
     change(&mut config.gains);
     let mut data = Data::new(&robot.model);
-    let v = vec![0.0; robot.model.nv];
+    let v = vec![0.0; robot.model.nv()];
     let q = robot.q.as_slice();
     WholeBodyController::new(&robot.model, &mut data, &config, WholeBodyKind::Rcf, q, &v)
 }
@@ -212,17 +212,17 @@ fn whole_body_controller_checks_every_cycle_like_the_task_force_controller() {
     let mut c = whole_body(1e-3, |_| {}).unwrap();
     let mut data = Data::new(model);
     let q = robot.q.as_slice();
-    let v = vec![0.0; model.nv];
+    let v = vec![0.0; model.nv()];
     let offset = [Vector3::zeros(); 3];
     let error = c
-        .compute(model, &mut data, &q[..model.nq - 1], &v, offset)
+        .compute(model, &mut data, &q[..model.nq() - 1], &v, offset)
         .unwrap_err();
     assert_eq!(
         error,
         ControlError::WrongLength {
             what: "q",
-            expected: model.nq,
-            got: model.nq - 1
+            expected: model.nq(),
+            got: model.nq() - 1
         }
     );
     let mut other = Data::new(&saff());
@@ -254,7 +254,7 @@ fn inverse_dynamics_cycle_rejects_data_and_models_of_other_sizes() {
     let mut data = Data::new(model);
     let mut c = controller(&robot, &mut data);
     let q = robot.q.as_slice();
-    let v = vec![0.0; model.nv];
+    let v = vec![0.0; model.nv()];
     let small = saff();
     let mut other = Data::new(&small);
     let error = c.compute(model, &mut other, q, &v).unwrap_err();
@@ -263,7 +263,7 @@ fn inverse_dynamics_cycle_rejects_data_and_models_of_other_sizes() {
     assert_eq!(
         error,
         ControlError::ModelMismatch {
-            expected: model.nv,
+            expected: model.nv(),
             got: 2
         }
     );
@@ -272,8 +272,8 @@ fn inverse_dynamics_cycle_rejects_data_and_models_of_other_sizes() {
         error,
         ControlError::WrongLength {
             what: "v",
-            expected: model.nv,
-            got: model.nv - 1
+            expected: model.nv(),
+            got: model.nv() - 1
         }
     );
     c.compute(model, &mut data, q, &v).unwrap();
@@ -292,7 +292,7 @@ fn the_sampled_loop_analysis_rejects_a_zero_period() {
 fn whole_body_errors_name_the_foot_or_the_missing_feet() {
     let robot = biped();
     let mut data = Data::new(&robot.model);
-    let v = vec![0.0; robot.model.nv];
+    let v = vec![0.0; robot.model.nv()];
     let q = robot.q.as_slice();
     let build = |config: &saffron_control::whole_body::WholeBodyConfig, data: &mut Data| {
         WholeBodyController::new(&robot.model, data, config, WholeBodyKind::Rcf, q, &v).err()

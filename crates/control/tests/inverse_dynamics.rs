@@ -18,7 +18,7 @@ use common::{base_rotation, biped, controller, g1, matching_gains, placements, R
 
 /// `Sᵀ τ` (nv) from the actuated torques.
 fn generalized(model: &Model, torques: &DVector<f64>) -> DVector<f64> {
-    let mut tau = DVector::zeros(model.nv);
+    let mut tau = DVector::zeros(model.nv());
     for (i, &dof) in actuated_dofs(model).iter().enumerate() {
         tau[dof] = torques[i];
     }
@@ -44,7 +44,7 @@ fn dynamics(model: &Model, feet: &[String], q: &DVector<f64>, v: &DVector<f64>) 
         .iter()
         .map(|name| {
             let frame = model.frame_id(name).unwrap();
-            let mut jacobian = Matrix6xX::zeros(model.nv);
+            let mut jacobian = Matrix6xX::zeros(model.nv());
             mb::frame_jacobian(model, &data, frame, &mut jacobian);
             let bias = mb::frame_bias_acceleration(model, &data, frame);
             (jacobian, bias, data.o_m_f[frame])
@@ -116,7 +116,7 @@ fn at_rest_in_the_nominal_crouch_the_solution_satisfies_dynamics_contacts_and_th
         let q = robot.q.as_slice();
         let mut c =
             InverseDynamicsController::new(model, &mut data, &robot.config, gains, q).unwrap();
-        let v = DVector::zeros(model.nv);
+        let v = DVector::zeros(model.nv());
         let torques = c
             .compute(model, &mut data, robot.q.as_slice(), v.as_slice())
             .unwrap()
@@ -159,7 +159,7 @@ fn at_rest_in_the_nominal_crouch_the_solution_satisfies_dynamics_contacts_and_th
 fn welded_step(robot: &Robot, q: &mut DVector<f64>, v: &mut DVector<f64>, torques: &DVector<f64>) {
     let model = &robot.model;
     let d = dynamics(model, &robot.config.feet, q, v);
-    let (nv, nc) = (model.nv, 6 * d.feet.len());
+    let (nv, nc) = (model.nv(), 6 * d.feet.len());
     let mut kkt = DMatrix::zeros(nv + nc, nv + nc);
     kkt.view_mut((0, 0), (nv, nv)).copy_from(&d.mass);
     let mut rhs = DVector::zeros(nv + nc);
@@ -211,7 +211,7 @@ fn on_welded_feet_a_com_offset_decays_like_the_designed_second_order_system() {
         Vector3::zeros(),
         Vector3::zeros(),
     ]);
-    let (mut q, mut v) = (robot.q.clone(), DVector::zeros(model.nv));
+    let (mut q, mut v) = (robot.q.clone(), DVector::zeros(model.nv()));
     let (mut worst_deviation, mut worst_tilt, mut error_at_1s) = (0.0f64, 0.0f64, f64::NAN);
     for k in 0..=1500 {
         let t = k as f64 * DT;
@@ -261,7 +261,7 @@ fn a_com_request_beyond_friction_goes_through_clarabel_and_keeps_cones_cop_and_l
         Vector3::zeros(),
         Vector3::zeros(),
     ]);
-    let v = DVector::zeros(model.nv);
+    let v = DVector::zeros(model.nv());
     let torques = c
         .compute(model, &mut data, robot.q.as_slice(), v.as_slice())
         .unwrap()
@@ -315,7 +315,7 @@ fn in_flight_there_are_no_contact_wrenches_and_the_torques_drive_the_free_dynami
     c.set_active_contacts(&[false, false]).unwrap();
     let mut q = robot.q.clone();
     q[2] -= 0.3;
-    let v = DVector::from_fn(model.nv, |i, _| 0.1 * ((i % 5) as f64 - 2.0));
+    let v = DVector::from_fn(model.nv(), |i, _| 0.1 * ((i % 5) as f64 - 2.0));
     let torques = c
         .compute(model, &mut data, q.as_slice(), v.as_slice())
         .unwrap()
@@ -345,7 +345,7 @@ fn reanchoring_moves_the_feet_and_com_references_with_the_support() {
     // foot anchors the CoM, and both are asked to lie flat.
     for ankle in ["left_ankle_pitch_joint", "right_ankle_pitch_joint"] {
         let j = model.joint_id(ankle).unwrap();
-        q[model.joints[j].idx_q] += 0.05;
+        q[model.joints()[j].idx_q] += 0.05;
     }
     c.set_active_contacts(&[true, false]).unwrap();
     c.reanchor(model, &mut data, q.as_slice());
@@ -388,7 +388,7 @@ fn a_turned_foot_is_levelled_at_its_own_heading() {
     let left = model.frame_id(&robot.config.feet[0]).unwrap();
     for (joint, angle) in [("left_hip_yaw_joint", 0.2), ("left_ankle_roll_joint", 0.04)] {
         let j = model.joint_id(joint).unwrap();
-        q[model.joints[j].idx_q] += angle;
+        q[model.joints()[j].idx_q] += angle;
     }
     c.reanchor(model, &mut data, q.as_slice());
     let now = placements(model, &q);
@@ -408,7 +408,7 @@ fn wrong_sizes_and_non_finite_states_are_errors() {
     let model = &robot.model;
     let mut data = Data::new(model);
     let mut c = controller(&robot, &mut data);
-    let (q, v) = (robot.q.as_slice(), vec![0.0; model.nv]);
+    let (q, v) = (robot.q.as_slice(), vec![0.0; model.nv()]);
     let short = &q[..q.len() - 1];
     assert!(matches!(
         c.compute(model, &mut data, short, &v),
@@ -445,7 +445,7 @@ fn median_cycle(robot: &Robot, cycles: usize, com_shift: Vector3<f64>) -> (f64, 
     let mut c = controller(robot, &mut data);
     let [x0, _, _] = *c.com_reference();
     c.set_com_reference([x0 + com_shift, Vector3::zeros(), Vector3::zeros()]);
-    let v = DVector::from_fn(model.nv, |i, _| if i < 6 { 0.0 } else { 0.01 });
+    let v = DVector::from_fn(model.nv(), |i, _| if i < 6 { 0.0 } else { 0.01 });
     let mut times = Vec::with_capacity(cycles);
     for _ in 0..cycles {
         let start = Instant::now();
@@ -461,7 +461,7 @@ fn median_cycle(robot: &Robot, cycles: usize, com_shift: Vector3<f64>) -> (f64, 
 fn median_dynamics_pass(robot: &Robot, cycles: usize) -> f64 {
     let model = &robot.model;
     let mut data = Data::new(model);
-    let v = DVector::from_fn(model.nv, |i, _| if i < 6 { 0.0 } else { 0.01 });
+    let v = DVector::from_fn(model.nv(), |i, _| if i < 6 { 0.0 } else { 0.01 });
     let mut times: Vec<f64> = (0..cycles)
         .map(|_| {
             let start = Instant::now();
@@ -481,7 +481,8 @@ fn cycle_time() {
         eprintln!(
             "{} (nv = {}): median cycle {median:.1} µs ({status:?}); the multibody pass \
              alone {pass:.1} µs",
-            robot.model.name, robot.model.nv
+            robot.model.name,
+            robot.model.nv()
         );
         assert_eq!(status, QpStatus::Unconstrained);
     }

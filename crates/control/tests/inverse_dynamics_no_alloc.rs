@@ -35,7 +35,7 @@ fn closed_form_cycles_allocate_nothing_in_double_support_and_in_flight() {
     let model = &robot.model;
     let mut data = Data::new(model);
     let mut c = controller(&robot, &mut data);
-    let v = DVector::from_fn(model.nv, |i, _| if i < 6 { 0.0 } else { 0.01 });
+    let v = DVector::from_fn(model.nv(), |i, _| if i < 6 { 0.0 } else { 0.01 });
     for active in [[true, true], [false, false]] {
         c.set_active_contacts(&active).unwrap();
         let before = ALLOCATIONS.load(Ordering::Relaxed);

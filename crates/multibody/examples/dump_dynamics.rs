@@ -51,7 +51,7 @@ fn main() -> ExitCode {
     let gravity = gravity_torques(&model, &mut data, q).clone();
     let com = center_of_mass(&model, &mut data, q);
     let joints: Vec<String> = model
-        .joints
+        .joints()
         .iter()
         .map(|j| {
             let name = string(&j.name);
@@ -61,8 +61,8 @@ fn main() -> ExitCode {
     let warnings: Vec<String> = warnings.iter().map(|w| string(&w.to_string())).collect();
     println!(
         r#"{{"nq":{},"nv":{},"joints":[{}],"mass_matrix":[{}],"gravity_torques":{},"com":{},"warnings":[{}]}}"#,
-        model.nq,
-        model.nv,
+        model.nq(),
+        model.nv(),
         joints.join(","),
         rows.join(","),
         numbers(gravity.iter()),

@@ -13,7 +13,7 @@ use nalgebra::{DVector, Matrix6, Vector6};
 /// Forward dynamics: generalized accelerations for torques `tau`, in `data.ddq`.
 ///
 /// # Panics
-/// If `q` does not have `model.nq` entries, `v` or `tau` not `model.nv`, or `data` was not
+/// If `q` does not have `model.nq()` entries, `v` or `tau` not `model.nv()`, or `data` was not
 /// built for a model of `model`'s sizes ([`Data::new`]).
 #[track_caller]
 pub fn aba<'d>(

@@ -12,7 +12,7 @@ use nalgebra::{Matrix6xX, Vector3};
 /// `I^c_i S_k` of the subtree of `i`, moved from the world origin to the CoM.
 ///
 /// # Panics
-/// If `q` does not have `model.nq` entries or `data` was not built for a model of `model`'s
+/// If `q` does not have `model.nq()` entries or `data` was not built for a model of `model`'s
 /// sizes ([`Data::new`]).
 #[track_caller]
 pub fn centroidal_momentum_matrix<'d>(

@@ -14,7 +14,7 @@ pub(crate) fn data(algorithm: &str, model: &Model, data: &Data) {
     }
 }
 
-/// A configuration `name` has `model.nq` entries.
+/// A configuration `name` has `model.nq()` entries.
 #[track_caller]
 #[inline]
 pub(crate) fn configuration(algorithm: &str, name: &str, model: &Model, q: &[f64]) {
@@ -26,7 +26,7 @@ pub(crate) fn configuration(algorithm: &str, name: &str, model: &Model, q: &[f64
     );
 }
 
-/// A tangent vector `name` (velocity, acceleration, torque) has `model.nv` entries.
+/// A tangent vector `name` (velocity, acceleration, torque) has `model.nv()` entries.
 #[track_caller]
 #[inline]
 pub(crate) fn tangent(algorithm: &str, name: &str, model: &Model, x: &[f64]) {

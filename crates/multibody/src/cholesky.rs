@@ -69,7 +69,7 @@ pub fn decompose(model: &Model, data: &mut Data) {
 /// `U y = b`, `z = D⁻¹ y`, `Uᵀ x = z`.
 ///
 /// # Panics
-/// If `x` does not have `model.nv` entries or `data` was not built for a model of `model`'s
+/// If `x` does not have `model.nv()` entries or `data` was not built for a model of `model`'s
 /// sizes ([`Data::new`]).
 #[track_caller]
 pub fn solve_in_place(model: &Model, data: &Data, x: &mut [f64]) {
@@ -88,7 +88,7 @@ pub fn solve_in_place(model: &Model, data: &Data, x: &mut [f64]) {
 /// sparsity"), with the same sums as the full solve; the second skips the zeros of `z`.
 ///
 /// # Panics
-/// If `x` does not have `model.nv` entries, `data` was not built for a model of `model`'s
+/// If `x` does not have `model.nv()` entries, `data` was not built for a model of `model`'s
 /// sizes ([`Data::new`]), or `support` holds a DoF `≥ model.nv`.
 #[track_caller]
 pub fn solve_in_place_on(model: &Model, data: &Data, x: &mut [f64], support: &[usize]) {

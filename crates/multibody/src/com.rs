@@ -43,7 +43,7 @@ fn subtree_masses(model: &Model, data: &mut Data) -> f64 {
 /// Centre of mass in the world, in `data.com`.
 ///
 /// # Panics
-/// If `q` does not have `model.nq` entries or `data` was not built for a model of `model`'s
+/// If `q` does not have `model.nq()` entries or `data` was not built for a model of `model`'s
 /// sizes ([`Data::new`]).
 #[track_caller]
 pub fn center_of_mass(model: &Model, data: &mut Data, q: &[f64]) -> Vector3<f64> {
@@ -58,7 +58,7 @@ pub fn center_of_mass(model: &Model, data: &mut Data, q: &[f64]) -> Vector3<f64>
 /// Column `k` of joint `i`: `(m_i S_k,lin + S_k,ang × Σ_i m c) / m` over the subtree of `i`.
 ///
 /// # Panics
-/// If `q` does not have `model.nq` entries or `data` was not built for a model of `model`'s
+/// If `q` does not have `model.nq()` entries or `data` was not built for a model of `model`'s
 /// sizes ([`Data::new`]).
 #[track_caller]
 pub fn com_jacobian<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> &'d Matrix3xX<f64> {
@@ -124,7 +124,7 @@ pub fn gravity_torques_from_subtrees<'d>(model: &Model, data: &'d mut Data) -> &
 /// classical acceleration of every body's centre of mass with q̈ = 0.
 ///
 /// # Panics
-/// If `q` does not have `model.nq` entries, `v` not `model.nv`, or `data` was not built for a
+/// If `q` does not have `model.nq()` entries, `v` not `model.nv()`, or `data` was not built for a
 /// model of `model`'s sizes ([`Data::new`]).
 #[track_caller]
 pub fn com_bias_acceleration(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) -> Vector3<f64> {

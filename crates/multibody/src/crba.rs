@@ -17,7 +17,7 @@ use nalgebra::DMatrix;
 /// (world frame, about the world origin).
 ///
 /// # Panics
-/// If `q` does not have `model.nq` entries or `data` was not built for a model of `model`'s
+/// If `q` does not have `model.nq()` entries or `data` was not built for a model of `model`'s
 /// sizes ([`Data::new`]).
 #[track_caller]
 pub fn composite_inertias(model: &Model, data: &mut Data, q: &[f64]) {
@@ -42,7 +42,7 @@ pub fn composite_inertias(model: &Model, data: &mut Data, q: &[f64]) {
 /// Joint-space inertia matrix `M(q)` (full, symmetric) in `data.mass_matrix`.
 ///
 /// # Panics
-/// If `q` does not have `model.nq` entries or `data` was not built for a model of `model`'s
+/// If `q` does not have `model.nq()` entries or `data` was not built for a model of `model`'s
 /// sizes ([`Data::new`]).
 #[track_caller]
 pub fn crba<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> &'d DMatrix<f64> {

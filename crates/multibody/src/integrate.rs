@@ -10,7 +10,7 @@ use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
 /// `M ← M exp(v·dt)` (as Pinocchio); other joints add `q̇ dt`.
 ///
 /// # Panics
-/// If `q` or `out` does not have `model.nq` entries, or `v` not `model.nv`.
+/// If `q` or `out` does not have `model.nq()` entries, or `v` not `model.nv()`.
 #[track_caller]
 pub fn integrate(model: &Model, q: &[f64], v: &[f64], dt: f64, out: &mut [f64]) {
     check::configuration("integrate", "q", model, q);

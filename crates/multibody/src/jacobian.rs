@@ -45,7 +45,7 @@ pub(crate) fn update_joint_columns(model: &Model, data: &mut Data, i: usize) {
 /// everything the frame Jacobians need, in one pass.
 ///
 /// # Panics
-/// If `q` does not have `model.nq` entries or `data` was not built for a model of `model`'s
+/// If `q` does not have `model.nq()` entries or `data` was not built for a model of `model`'s
 /// sizes ([`Data::new`]).
 #[track_caller]
 pub fn compute_joint_jacobians(model: &Model, data: &mut Data, q: &[f64]) {
@@ -81,7 +81,7 @@ pub(crate) fn last_dof(model: &Model, body: usize) -> usize {
 /// [`compute_joint_jacobians`]. Only the columns of the frame's support are non-zero.
 ///
 /// # Panics
-/// If `frame_id` is not below `model.frames.len()`, `out` does not have `model.nv` columns,
+/// If `frame_id` is not below `model.frames.len()`, `out` does not have `model.nv()` columns,
 /// or `data` was not built for a model of `model`'s sizes ([`Data::new`]).
 #[track_caller]
 pub fn frame_jacobian(model: &Model, data: &Data, frame_id: usize, out: &mut Matrix6xX<f64>) {
@@ -106,8 +106,8 @@ pub fn frame_jacobian(model: &Model, data: &Data, frame_id: usize, out: &mut Mat
 /// Convenience: placements, joint Jacobians and the frame Jacobian of one frame.
 ///
 /// # Panics
-/// If `q` does not have `model.nq` entries, `frame_id` is not below `model.frames.len()`,
-/// `out` does not have `model.nv` columns, or `data` was not built for a model of `model`'s
+/// If `q` does not have `model.nq()` entries, `frame_id` is not below `model.frames.len()`,
+/// `out` does not have `model.nv()` columns, or `data` was not built for a model of `model`'s
 /// sizes ([`Data::new`]).
 #[track_caller]
 pub fn compute_frame_jacobian(

@@ -31,7 +31,7 @@ pub(crate) fn parent_motion(values: &[Motion], parent: Option<usize>, world: Mot
 /// Placements `oMi` of every body.
 ///
 /// # Panics
-/// If `q` does not have `model.nq` entries or `data` was not built for a model of `model`'s
+/// If `q` does not have `model.nq()` entries or `data` was not built for a model of `model`'s
 /// sizes ([`Data::new`]).
 #[track_caller]
 pub fn forward_kinematics_positions(model: &Model, data: &mut Data, q: &[f64]) {
@@ -47,7 +47,7 @@ pub fn forward_kinematics_positions(model: &Model, data: &mut Data, q: &[f64]) {
 /// Placements, twists `v_i` and accelerations `a_i` (body frames, no gravity) of every body.
 ///
 /// # Panics
-/// If `q` does not have `model.nq` entries, `v` or `a` not `model.nv`, or `data` was not
+/// If `q` does not have `model.nq()` entries, `v` or `a` not `model.nv()`, or `data` was not
 /// built for a model of `model`'s sizes ([`Data::new`]).
 #[track_caller]
 pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64], v: &[f64], a: &[f64]) {
@@ -62,7 +62,7 @@ pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64], v: &[f64], 
 /// accelerations `J̇ v` of every body.
 ///
 /// # Panics
-/// If `q` does not have `model.nq` entries, `v` not `model.nv`, or `data` was not built for a
+/// If `q` does not have `model.nq()` entries, `v` not `model.nv()`, or `data` was not built for a
 /// model of `model`'s sizes ([`Data::new`]).
 #[track_caller]
 pub fn forward_kinematics_bias(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) {

@@ -16,7 +16,7 @@
 //!
 //! # Sizes
 //! Every algorithm checks its arguments' sizes on entry, as nalgebra checks dimensions:
-//! configurations have `model.nq` entries, velocities, accelerations and torques `model.nv`,
+//! configurations have `model.nq()` entries, velocities, accelerations and torques `model.nv()`,
 //! frame ids are below `model.frames.len()`, and the `Data` was built by [`Data::new`] for a
 //! model of these sizes. A mismatch panics with a message naming the algorithm, the argument
 //! and both sizes (each function's `# Panics`). The checks are a few comparisons and allocate

@@ -141,18 +141,23 @@ impl Root {
     }
 }
 
-/// An immutable multibody model. Joints are ordered depth-first, so `parent < child`.
+/// A multibody model. Joints are ordered depth-first, so `parent < child`.
+///
+/// The topology (joints, frames, the sizes `nq` and `nv` and the DoF tables derived from them) is
+/// read through accessors, so that it cannot fall out of step with the tables built from it.
+/// The parameters a user may change in place are public (`name`, `gravity`) or reached through
+/// [`Model::inertias_mut`].
 #[derive(Clone, Debug)]
 pub struct Model {
     pub name: String,
-    pub joints: Vec<Joint>,
+    pub(crate) joints: Vec<Joint>,
     /// Spatial inertia of each body in its joint frame.
-    pub inertias: Vec<Inertia>,
-    pub frames: Vec<Frame>,
-    pub nq: usize,
-    pub nv: usize,
+    pub(crate) inertias: Vec<Inertia>,
+    pub(crate) frames: Vec<Frame>,
+    pub(crate) nq: usize,
+    pub(crate) nv: usize,
     /// Derived from the joints when the model is built, read through the accessors of the same
-    /// name so that they cannot fall out of step with the joints.
+    /// name.
     ///
     /// Parent of each degree of freedom in the tree of DoFs (Featherstone's λ for the
     /// sparse factorization of M, *RBDA* §6.5).
@@ -219,6 +224,36 @@ impl Model {
             dof_joint,
             gravity: GRAVITY,
         }
+    }
+
+    /// Size of the configuration vector `q` (a free flyer takes 7: position and unit quaternion).
+    pub fn nq(&self) -> usize {
+        self.nq
+    }
+
+    /// Size of the velocity vector `v` (a free flyer takes 6: linear and angular, local frame).
+    pub fn nv(&self) -> usize {
+        self.nv
+    }
+
+    /// The joints, depth-first (`parent < child`); joint `i` moves body `i`.
+    pub fn joints(&self) -> &[Joint] {
+        &self.joints
+    }
+
+    /// The operational frames, each fixed to a body or to the world.
+    pub fn frames(&self) -> &[Frame] {
+        &self.frames
+    }
+
+    /// Spatial inertia of each body in its joint frame.
+    pub fn inertias(&self) -> &[Inertia] {
+        &self.inertias
+    }
+
+    /// The bodies' inertias, to change masses in place: no table of the model depends on them.
+    pub fn inertias_mut(&mut self) -> &mut [Inertia] {
+        &mut self.inertias
     }
 
     pub fn njoints(&self) -> usize {

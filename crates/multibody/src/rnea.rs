@@ -11,7 +11,7 @@ use nalgebra::DVector;
 /// Inverse dynamics `τ = M q̈ + C q̇ + τ_g`, written to and returned from `data.tau`.
 ///
 /// # Panics
-/// If `q` does not have `model.nq` entries, `v` or `a` not `model.nv`, or `data` was not
+/// If `q` does not have `model.nq()` entries, `v` or `a` not `model.nv()`, or `data` was not
 /// built for a model of `model`'s sizes ([`Data::new`]).
 #[track_caller]
 pub fn rnea<'d>(
@@ -32,7 +32,7 @@ pub fn rnea<'d>(
 /// Nonlinear effects `h(q, q̇) = C q̇ + τ_g` (RNEA with q̈ = 0), in `data.nonlinear_effects`.
 ///
 /// # Panics
-/// If `q` does not have `model.nq` entries, `v` not `model.nv`, or `data` was not built for a
+/// If `q` does not have `model.nq()` entries, `v` not `model.nv()`, or `data` was not built for a
 /// model of `model`'s sizes ([`Data::new`]).
 #[track_caller]
 pub fn nonlinear_effects<'d>(
@@ -52,7 +52,7 @@ pub fn nonlinear_effects<'d>(
 /// Generalized gravity `τ_g(q)` (RNEA with q̇ = q̈ = 0), in `data.gravity_torques`.
 ///
 /// # Panics
-/// If `q` does not have `model.nq` entries or `data` was not built for a model of `model`'s
+/// If `q` does not have `model.nq()` entries or `data` was not built for a model of `model`'s
 /// sizes ([`Data::new`]).
 #[track_caller]
 pub fn gravity_torques<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> &'d DVector<f64> {

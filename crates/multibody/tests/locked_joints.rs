@@ -35,10 +35,10 @@ fn configurations(
         }
     }
     let mut q_full = full.neutral();
-    for joint in &full.joints {
+    for joint in full.joints() {
         match reduced.joint_id(&joint.name) {
             Some(r) => {
-                let start = reduced.joints[r].idx_q;
+                let start = reduced.joints()[r].idx_q;
                 q_full
                     .rows_mut(joint.idx_q, joint.nq())
                     .copy_from(&q_reduced.rows(start, joint.nq()));
@@ -51,13 +51,13 @@ fn configurations(
 
 /// For each degree of freedom of `reduced`, the full model's degree of freedom it is.
 fn dof_map(full: &Model, reduced: &Model) -> Vec<usize> {
-    let mut map = vec![0; reduced.nv];
-    for joint in &reduced.joints {
+    let mut map = vec![0; reduced.nv()];
+    for joint in reduced.joints() {
         let f = full
             .joint_id(&joint.name)
             .expect("reduced joints are full joints");
         for k in 0..joint.nv() {
-            map[joint.idx_v + k] = full.joints[f].idx_v + k;
+            map[joint.idx_v + k] = full.joints()[f].idx_v + k;
         }
     }
     map
@@ -74,7 +74,7 @@ fn assert_reduction(path: &Path, root: Root, patterns: &[&str], angles: &[(&str,
         ..LoadOptions::new(root)
     };
     let reduced = load(path, &options);
-    assert!(reduced.nv < full.nv, "some joints are locked");
+    assert!(reduced.nv() < full.nv(), "some joints are locked");
     let (q_full, q_reduced) = configurations(&full, &reduced, &angles);
     let map = dof_map(&full, &reduced);
 
@@ -98,7 +98,7 @@ fn assert_reduction(path: &Path, root: Root, patterns: &[&str], angles: &[(&str,
     update_frame_placements(&full, &mut full_data);
     forward_kinematics_positions(&reduced, &mut reduced_data, q_reduced.as_slice());
     update_frame_placements(&reduced, &mut reduced_data);
-    for (f, frame) in full.frames.iter().enumerate() {
+    for (f, frame) in full.frames().iter().enumerate() {
         let r = reduced
             .frame_id(&frame.name)
             .unwrap_or_else(|| panic!("frame {} is kept", frame.name));

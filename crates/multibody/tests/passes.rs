@@ -49,7 +49,7 @@ fn passes_for_the_same_configuration_keep_the_results_another_drops_them() {
     assert!(data.holds(Pass::JointJacobians));
 
     // The RNEA places the bodies again for the same q: the factorization still holds.
-    let zero = DVector::zeros(model.nv);
+    let zero = DVector::zeros(model.nv());
     mb::nonlinear_effects(&model, &mut data, q.as_slice(), zero.as_slice());
     assert!(data.holds(Pass::Factorization) && data.holds(Pass::Twists));
     assert!(
@@ -77,7 +77,7 @@ fn the_com_passes_and_the_rest_state_record_what_they_compute() {
     let model = arm();
     let mut data = Data::new(&model);
     let q = model.neutral();
-    let zero = DVector::zeros(model.nv);
+    let zero = DVector::zeros(model.nv());
     com::com_bias_acceleration(&model, &mut data, q.as_slice(), zero.as_slice());
     assert!(data.holds(Pass::SubtreeMasses) && data.holds(Pass::Accelerations));
     mb::gravity_torques(&model, &mut data, q.as_slice());
@@ -98,7 +98,7 @@ fn a_frame_jacobian_needs_the_joint_jacobians() {
     let model = arm();
     let mut data = Data::new(&model);
     mb::forward_kinematics_positions(&model, &mut data, model.neutral().as_slice());
-    let mut out = Matrix6xX::zeros(model.nv);
+    let mut out = Matrix6xX::zeros(model.nv());
     mb::frame_jacobian(&model, &data, 0, &mut out);
 }
 
@@ -111,7 +111,7 @@ fn a_solve_needs_the_factorization_of_this_configuration() {
     mb::crba(&model, &mut data, model.neutral().as_slice());
     cholesky::decompose(&model, &mut data);
     mb::crba(&model, &mut data, moved(&model).as_slice());
-    let mut x = vec![1.0; model.nv];
+    let mut x = vec![1.0; model.nv()];
     cholesky::solve_in_place(&model, &data, &mut x);
 }
 
@@ -122,7 +122,7 @@ fn a_bias_acceleration_needs_the_accelerations_of_the_twists() {
     let model = arm();
     let mut data = Data::new(&model);
     let q = model.neutral();
-    let v = DVector::from_element(model.nv, 0.1);
+    let v = DVector::from_element(model.nv(), 0.1);
     mb::forward_kinematics_bias(&model, &mut data, q.as_slice(), v.as_slice());
     // The RNEA overwrites the twists (for another velocity) but not the accelerations.
     mb::nonlinear_effects(&model, &mut data, q.as_slice(), (2.0 * &v).as_slice());

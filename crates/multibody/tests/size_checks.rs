@@ -29,7 +29,7 @@ fn floating() -> Setup {
     Setup {
         data: Data::new(&model),
         q: model.neutral(),
-        zero: DVector::zeros(model.nv),
+        zero: DVector::zeros(model.nv()),
         model,
     }
 }
@@ -60,12 +60,12 @@ fn right_sizes_pass_every_check() {
     cholesky::solve_in_place(&model, &data, x.as_mut_slice());
     mb::centroidal_momentum_matrix(&model, &mut data, q);
     mb::com_bias_acceleration(&model, &mut data, q, z);
-    let mut jacobian = Matrix6xX::zeros(model.nv);
-    let last = model.frames.len() - 1;
+    let mut jacobian = Matrix6xX::zeros(model.nv());
+    let last = model.frames().len() - 1;
     mb::compute_frame_jacobian(&model, &mut data, q, last, &mut jacobian);
     mb::frame_velocity(&model, &data, last);
     mb::update_frame_placements(&model, &mut data);
-    let mut out = vec![0.0; model.nq];
+    let mut out = vec![0.0; model.nq()];
     mb::integrate(&model, q, z, 0.01, &mut out);
     assert_eq!(data.check_shape(&model), Ok(()));
 }
@@ -210,7 +210,7 @@ fn frame_jacobian_rejects_an_output_of_the_wrong_width() {
         model, mut data, q, ..
     } = floating();
     mb::compute_joint_jacobians(&model, &mut data, q.as_slice());
-    let mut out = Matrix6xX::zeros(model.nv - 1);
+    let mut out = Matrix6xX::zeros(model.nv() - 1);
     mb::frame_jacobian(&model, &data, 0, &mut out);
 }
 
@@ -222,7 +222,7 @@ fn cholesky_solve_rejects_a_right_side_of_the_wrong_length() {
     } = floating();
     mb::crba(&model, &mut data, q.as_slice());
     cholesky::decompose(&model, &mut data);
-    let mut x = vec![1.0; model.nv - 1];
+    let mut x = vec![1.0; model.nv() - 1];
     cholesky::solve_in_place(&model, &data, &mut x);
 }
 
@@ -230,7 +230,7 @@ fn cholesky_solve_rejects_a_right_side_of_the_wrong_length() {
 #[should_panic(expected = "integrate: out has length 8, the model has nq = 9")]
 fn integrate_rejects_an_output_of_the_wrong_length() {
     let Setup { model, q, zero, .. } = floating();
-    let mut out = vec![0.0; model.nq - 1];
+    let mut out = vec![0.0; model.nq() - 1];
     mb::integrate(&model, q.as_slice(), zero.as_slice(), 0.01, &mut out);
 }
 
@@ -238,7 +238,7 @@ fn integrate_rejects_an_output_of_the_wrong_length() {
 #[should_panic(expected = "integrate: v has length 9, the model has nv = 8")]
 fn integrate_rejects_a_velocity_of_the_wrong_length() {
     let Setup { model, q, .. } = floating();
-    let mut out = vec![0.0; model.nq];
+    let mut out = vec![0.0; model.nq()];
     mb::integrate(&model, q.as_slice(), q.as_slice(), 0.01, &mut out);
 }
 
@@ -262,7 +262,7 @@ fn frame_jacobian_rejects_a_frame_id_out_of_range() {
     let Setup {
         model, mut data, q, ..
     } = floating();
-    let mut out = Matrix6xX::zeros(model.nv);
+    let mut out = Matrix6xX::zeros(model.nv());
     mb::compute_frame_jacobian(&model, &mut data, q.as_slice(), 99, &mut out);
 }
 
@@ -329,7 +329,7 @@ fn a_frame_added_after_data_new_is_refused_with_a_hint() {
         q,
         ..
     } = floating();
-    let last = model.frames.len() - 1;
+    let last = model.frames().len() - 1;
     model.add_frame("sole", last, &sole_offset());
     mb::forward_kinematics_positions(&model, &mut data, q.as_slice());
 }
@@ -343,7 +343,7 @@ fn frame_placements_refuse_a_data_one_frame_short() {
         mut data,
         ..
     } = floating();
-    let last = model.frames.len() - 1;
+    let last = model.frames().len() - 1;
     model.add_frame("sole", last, &sole_offset());
     mb::update_frame_placements(&model, &mut data);
 }
@@ -354,7 +354,7 @@ fn the_added_frame_is_not_read_through_a_stale_data() {
     let Setup {
         mut model, data, ..
     } = floating();
-    let last = model.frames.len() - 1;
+    let last = model.frames().len() - 1;
     let sole = model.add_frame("sole", last, &sole_offset());
     mb::frame_velocity(&model, &data, sole);
 }
@@ -362,7 +362,7 @@ fn the_added_frame_is_not_read_through_a_stale_data() {
 #[test]
 fn a_data_built_after_add_frame_places_the_new_frame() {
     let Setup { mut model, q, .. } = floating();
-    let last = model.frames.len() - 1;
+    let last = model.frames().len() - 1;
     let sole = model.add_frame("sole", last, &sole_offset());
     let mut data = Data::new(&model);
     mb::forward_kinematics_positions(&model, &mut data, q.as_slice());

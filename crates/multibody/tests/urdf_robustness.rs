@@ -49,7 +49,7 @@ fn mass_matrix(model: &Model) -> DMatrix<f64> {
 }
 
 fn joint_names(model: &Model) -> Vec<&str> {
-    model.joints.iter().map(|j| j.name.as_str()).collect()
+    model.joints().iter().map(|j| j.name.as_str()).collect()
 }
 
 /// Each fixture is `arm.urdf` plus what the loader ignores: same joints, same dynamics.
@@ -66,7 +66,7 @@ fn ignored_elements_change_nothing() {
             load_urdf_with(fixture(name), &options(true)).unwrap_or_else(|e| panic!("{name}: {e}"));
         assert!(warnings.is_empty(), "{name}: {warnings:?}");
         assert_eq!(joint_names(&model), joint_names(&reference), "{name}");
-        assert_eq!(model.frames.len(), reference.frames.len(), "{name}");
+        assert_eq!(model.frames().len(), reference.frames().len(), "{name}");
         let difference = (mass_matrix(&model) - mass_matrix(&reference)).amax();
         assert!(
             difference == 0.0,
@@ -78,7 +78,7 @@ fn ignored_elements_change_nothing() {
 #[test]
 fn triangle_inequality_loads_with_one_warning_naming_every_link() {
     let (model, warnings) = load("triangle_inequality.urdf");
-    assert_eq!(model.nv, 7);
+    assert_eq!(model.nv(), 7);
     let path = fixture("triangle_inequality.urdf");
     assert_eq!(
         warnings,
@@ -114,14 +114,14 @@ fn massless_zero_inertia_is_physical() {
         let (model, warnings) = load_urdf_with(fixture("zero_inertia.urdf"), &options(strict))
             .unwrap_or_else(|e| panic!("{e}"));
         assert!(warnings.is_empty(), "{warnings:?}");
-        assert_eq!(model.nv, 7);
+        assert_eq!(model.nv(), 7);
     }
 }
 
 #[test]
 fn rounding_negative_moment_loads_with_a_warning() {
     let (model, warnings) = load("negative_moment.urdf");
-    assert_eq!(model.nv, 7);
+    assert_eq!(model.nv(), 7);
     assert_eq!(
         warnings,
         vec![LoadWarning::NegativeMoment {

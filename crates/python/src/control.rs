@@ -217,7 +217,7 @@ impl PyController {
         };
         let v0 = match v {
             Some(v) => model.tangent(v, "v")?.as_slice()?.to_vec(),
-            None => vec![0.0; shared.nv],
+            None => vec![0.0; shared.nv()],
         };
         let (data, controller) = guard(|| {
             py.detach(|| {
@@ -286,7 +286,7 @@ impl PyController {
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let (q, v) = (vector(q, "q")?, vector(v, "v")?);
         let (q, v) = (q.as_slice()?, v.as_slice()?);
-        let (nq, nv) = (self.model.nq, self.model.nv);
+        let (nq, nv) = (self.model.nq(), self.model.nv());
         if q.len() != nq || v.len() != nv {
             let (name, got, expected) = if q.len() != nq {
                 ("q", q.len(), nq)

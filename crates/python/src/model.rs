@@ -98,12 +98,12 @@ impl PyModel {
     /// The index of a frame given by name or index.
     pub fn frame_index(&self, frame: &Bound<'_, PyAny>) -> PyResult<usize> {
         if let Ok(index) = frame.extract::<usize>() {
-            if index < self.model.frames.len() {
+            if index < self.model.frames().len() {
                 return Ok(index);
             }
             return Err(self.named(format!(
                 "frame index {index} out of range (the model has {} frames)",
-                self.model.frames.len()
+                self.model.frames().len()
             )));
         }
         let name: String = frame
@@ -166,19 +166,19 @@ impl PyModel {
 
     #[getter]
     fn nq(&self) -> usize {
-        self.model.nq
+        self.model.nq()
     }
 
     #[getter]
     fn nv(&self) -> usize {
-        self.model.nv
+        self.model.nv()
     }
 
     /// The joints in depth-first order.
     #[getter]
     fn joints(&self) -> Vec<PyJoint> {
         self.model
-            .joints
+            .joints()
             .iter()
             .map(|j| PyJoint {
                 name: j.name.clone(),
@@ -196,7 +196,7 @@ impl PyModel {
     #[getter]
     fn frames(&self) -> Vec<PyFrame> {
         self.model
-            .frames
+            .frames()
             .iter()
             .map(|f| PyFrame {
                 name: f.name.clone(),
@@ -254,7 +254,7 @@ impl PyModel {
         if !dt.is_finite() {
             return Err(self.named(format!("dt {dt} is not finite")));
         }
-        let mut out = vec![0.0; self.model.nq];
+        let mut out = vec![0.0; self.model.nq()];
         guard(|| {
             mb::integrate(&self.model, q.as_slice()?, v.as_slice()?, dt, &mut out);
             Ok(())
@@ -275,10 +275,10 @@ impl PyModel {
         format!(
             "Model(name={:?}, nq={}, nv={}, joints={}, frames={})",
             self.model.name,
-            self.model.nq,
-            self.model.nv,
-            self.model.joints.len(),
-            self.model.frames.len()
+            self.model.nq(),
+            self.model.nv(),
+            self.model.joints().len(),
+            self.model.frames().len()
         )
     }
 }
@@ -476,7 +476,7 @@ fn frame_jacobian<'py>(
     let q = m.configuration(q, "q")?;
     let id = m.frame_index(frame)?;
     guard(|| {
-        let mut jacobian = Matrix6xX::zeros(model.nv);
+        let mut jacobian = Matrix6xX::zeros(model.nv());
         mb::compute_frame_jacobian(model, &mut d.data, q.as_slice()?, id, &mut jacobian);
         Ok(matrix_out(py, &jacobian))
     })
@@ -512,7 +512,7 @@ fn kinetic_energy(
     let (q, v) = (m.configuration(q, "q")?, m.tangent(v, "v")?);
     guard(|| {
         let (q, v) = (q.as_slice()?, v.as_slice()?);
-        let zero = vec![0.0; model.nv];
+        let zero = vec![0.0; model.nv()];
         mb::forward_kinematics(model, &mut d.data, q, v, &zero);
         Ok(mb::kinetic_energy(model, &d.data))
     })

@@ -72,7 +72,7 @@ impl PySimulator {
             .map(|f| {
                 shared
                     .frame_id(f)
-                    .and_then(|id| shared.frames[id].body)
+                    .and_then(|id| shared.frames()[id].body)
                     .ok_or_else(|| model.named(format!("feet: no link named '{f}'")))
             })
             .collect::<PyResult<Vec<_>>>()?;
@@ -96,13 +96,13 @@ impl PySimulator {
             };
             let v0 = match v {
                 Some(v) => model.tangent(v, "v")?.as_slice()?.to_vec(),
-                None => vec![0.0; shared.nv],
+                None => vec![0.0; shared.nv()],
             };
             let sim =
                 standing_simulator(&shared, &options, &q0, &v0).map_err(|e| model.named(e))?;
             Ok(PySimulator {
                 actuated: actuated_dofs(&shared),
-                tau: vec![0.0; shared.nv],
+                tau: vec![0.0; shared.nv()],
                 model: Arc::clone(&shared),
                 path: model.path.clone(),
                 sim,
@@ -120,7 +120,7 @@ impl PySimulator {
         if let Some(tau) = tau {
             let tau = vector(tau, "tau")?;
             let tau = tau.as_slice()?;
-            if tau.len() == self.model.nv {
+            if tau.len() == self.model.nv() {
                 self.tau.copy_from_slice(tau);
             } else if tau.len() == self.actuated.len() {
                 for (&dof, &t) in self.actuated.iter().zip(tau) {
@@ -130,7 +130,7 @@ impl PySimulator {
                 return Err(named(&format!(
                     "tau has {} entries, the model needs {} (nv) or {} (actuated)",
                     tau.len(),
-                    self.model.nv,
+                    self.model.nv(),
                     self.actuated.len()
                 )));
             }
@@ -276,7 +276,7 @@ fn run_scenario<'py>(py: Python<'py>, path: PathBuf) -> PyResult<Bound<'py, PyDi
                     run.write_csv(&mut csv).map_err(|e| e.to_string())?;
                     let last = run.rows.last().map_or(0.0, |r| r.t);
                     // One configuration per CSV row.
-                    let nq = setup.model.nq;
+                    let nq = setup.model.nq();
                     q.truncate(run.rows.len() * nq);
                     Ok((csv, run.error.map(|e| (e, last)), Some((q, nq))))
                 }
@@ -402,7 +402,7 @@ fn trial_initial_state<'py>(
         let actuated = actuated_dofs(&nominal.model);
         let joints: Vec<String> = nominal
             .model
-            .joints
+            .joints()
             .iter()
             .filter(|j| actuated.contains(&j.idx_v))
             .map(|j| j.name.clone())

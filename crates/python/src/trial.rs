@@ -93,7 +93,7 @@ impl PyTrialController {
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let (q, v) = (vector(q, "q")?, vector(v, "v")?);
         let (q, v) = (q.as_slice()?, v.as_slice()?);
-        let (nq, nv, feet) = (self.model.nq, self.model.nv, self.contact_frames.len());
+        let (nq, nv, feet) = (self.model.nq(), self.model.nv(), self.contact_frames.len());
         for (what, got, expected) in [
             ("q", q.len(), nq),
             ("v", v.len(), nv),

@@ -175,7 +175,7 @@ fn recording(
             let sole = setup
                 .feet
                 .iter()
-                .find(|&&f| model.frames[f].body == Some(*body));
+                .find(|&&f| model.frames()[f].body == Some(*body));
             let mut point = match sole {
                 Some(&f) => data.o_m_f[f].translation,
                 None => data.o_m_i[*body].translation,
@@ -299,17 +299,17 @@ pub(crate) fn geometry(shape: &Shape) -> Option<Geometry> {
 /// The name of body `b`: its first frame's (the URDF link it starts with).
 fn body_name(model: &Model, b: usize) -> String {
     model
-        .frames
+        .frames()
         .iter()
         .find(|f| f.body == Some(b))
-        .map_or_else(|| model.joints[b].name.clone(), |f| f.name.clone())
+        .map_or_else(|| model.joints()[b].name.clone(), |f| f.name.clone())
 }
 
 /// The name of every entry of `q`: `root_joint.x … root_joint.qw` for a free-flyer, then the
 /// joint names (a joint with several entries gets `.0`, `.1`, …).
 fn configuration_names(model: &Model) -> Vec<String> {
-    let mut names = vec![String::new(); model.nq];
-    for joint in &model.joints {
+    let mut names = vec![String::new(); model.nq()];
+    for joint in model.joints() {
         let nq = joint.nq();
         for k in 0..nq {
             names[joint.idx_q + k] = match (nq, &joint.kind) {

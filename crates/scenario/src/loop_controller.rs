@@ -108,7 +108,7 @@ impl LoopController {
         q: &[f64],
         detection_delay: f64,
     ) -> Result<LoopController, ControlError> {
-        let rest = vec![0.0; model.nv];
+        let rest = vec![0.0; model.nv()];
         let feet = config.feet.len();
         let detector = || {
             let threshold =

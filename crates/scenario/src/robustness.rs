@@ -170,7 +170,7 @@ impl Trials {
         let model = &nominal.model;
         let actuated = actuated_dofs(model);
         let joints = model
-            .joints
+            .joints()
             .iter()
             .filter(|j| actuated.contains(&j.idx_v))
             .map(|j| j.name.clone())

@@ -91,8 +91,8 @@ pub fn builtin_saff_model(m_trunk: f64, m_foot: f64) -> Result<Model, ModelError
     let options = LoadOptions::new(Root::Fixed);
     let mut model = load_urdf_str(SAFF_URDF, Path::new("<built-in saff>"), options)?;
     // Bodies in joint order: the trunk (on `trunk_z`), then the foot (on `foot_z`).
-    model.inertias[0].mass = m_trunk;
-    model.inertias[1].mass = m_foot;
+    model.inertias_mut()[0].mass = m_trunk;
+    model.inertias_mut()[1].mass = m_foot;
     Ok(model)
 }
 
@@ -104,8 +104,8 @@ pub fn scenario_model(scenario: &SaffScenario) -> Result<(Model, SaffParams), Ru
     }
     .map_err(ScenarioModelError::from)?;
     let vertical_prismatic = |j: &saffron_multibody::Joint| matches!(j.kind, saffron_multibody::JointKind::Prismatic { axis } if (axis.into_inner() - nalgebra::Vector3::z()).norm() < 1e-12);
-    if model.nv != 2
-        || !model.joints.iter().all(vertical_prismatic)
+    if model.nv() != 2
+        || !model.joints().iter().all(vertical_prismatic)
         || model.frame_id("foot").is_none()
     {
         return Err(ScenarioModelError::NotSaff {
@@ -114,8 +114,8 @@ pub fn scenario_model(scenario: &SaffScenario) -> Result<(Model, SaffParams), Ru
         .into());
     }
     let params = SaffParams {
-        m_trunk: model.inertias[0].mass,
-        m_foot: model.inertias[1].mass,
+        m_trunk: model.inertias()[0].mass,
+        m_foot: model.inertias()[1].mass,
         ..SaffParams::default()
     };
     Ok((model, params))
@@ -349,7 +349,7 @@ impl Controlled {
         stop: &dyn Fn() -> bool,
         on_row: &mut dyn FnMut(&SaffRow) -> Result<(), String>,
     ) -> Result<SaffRun, RunError> {
-        let foot = self.model.frames[self.model.frame_id("foot").expect("checked SAFF model")]
+        let foot = self.model.frames()[self.model.frame_id("foot").expect("checked SAFF model")]
             .body
             .expect("foot moves");
         let half = Vector3::new(FOOT_BOX_HALF_SIZE, FOOT_BOX_HALF_SIZE, FOOT_BOX_HALF_SIZE);

@@ -85,7 +85,7 @@ impl Robot {
             Robot::G1 => FEET
                 .iter()
                 .map(|name| {
-                    let frame = &model.frames[model.frame_id(name).expect("foot frame")];
+                    let frame = &model.frames()[model.frame_id(name).expect("foot frame")];
                     ContactShape::aligned_box(
                         frame.body.expect("feet move"),
                         frame.placement.act_point(&Vector3::from(G1_SOLE_CENTER)),
@@ -126,7 +126,7 @@ impl Robot {
         }
         let feet: Vec<_> = FEET
             .iter()
-            .map(|f| model.frames[model.frame_id(f).expect("foot frame")].body)
+            .map(|f| model.frames()[model.frame_id(f).expect("foot frame")].body)
             .collect();
         shapes
             .shapes
@@ -193,24 +193,24 @@ fn main() {
     let mut q_ref = model.neutral();
     for (joint, angle) in robot.posture() {
         let j = model.joint_id(joint).expect("joint");
-        q_ref[model.joints[j].idx_q] = angle;
+        q_ref[model.joints()[j].idx_q] = angle;
     }
     let mut data = Data::new(&model);
     saffron_multibody::forward_kinematics_positions(&model, &mut data, q_ref.as_slice());
     q_ref[2] += robot.clearance() - lowest_point(&data, &soles);
-    sim.set_state(q_ref.as_slice(), DVector::zeros(model.nv).as_slice())
+    sim.set_state(q_ref.as_slice(), DVector::zeros(model.nv()).as_slice())
         .expect("state");
 
     // Feedforward: the joint torques of static equilibrium in the reference posture with the
     // feet on the ground, τ_ff = g_j − J_c,jᵀ f, where the contact wrenches f (minimum norm)
     // balance gravity on the floating base, J_c,baseᵀ f = g_base.
     let g = gravity_torques(&model, &mut data, q_ref.as_slice()).clone();
-    let mut jc = DMatrix::zeros(12, model.nv);
-    let mut jf = Matrix6xX::zeros(model.nv);
+    let mut jc = DMatrix::zeros(12, model.nv());
+    let mut jf = Matrix6xX::zeros(model.nv());
     for (i, name) in FEET.iter().enumerate() {
         let f = model.frame_id(name).unwrap();
         compute_frame_jacobian(&model, &mut data, q_ref.as_slice(), f, &mut jf);
-        jc.view_mut((6 * i, 0), (6, model.nv)).copy_from(&jf);
+        jc.view_mut((6 * i, 0), (6, model.nv())).copy_from(&jf);
     }
     let jc_base_t = jc.columns(0, 6).transpose(); // 6 × 12
     let f = jc_base_t
@@ -238,19 +238,19 @@ fn main() {
     let (omega, dt) = (60.0, options.dt);
     let stance = |k: usize| 1.0 / p[(k, k)].max(1e-12);
     let free = |k: usize| 1.0 / m_inv[(k, k)];
-    let kp: Vec<f64> = (0..model.nv)
+    let kp: Vec<f64> = (0..model.nv())
         .map(|k| f64::min(omega * omega * stance(k), 0.5 * free(k) / (dt * dt)))
         .collect();
-    let kd: Vec<f64> = (0..model.nv)
+    let kd: Vec<f64> = (0..model.nv())
         .map(|k| f64::min(2.0 * omega * stance(k), 0.5 * free(k) / dt))
         .collect();
     let joint_dofs: Vec<(usize, usize)> = model
-        .joints
+        .joints()
         .iter()
         .filter(|j| j.nv() == 1)
         .map(|j| (j.idx_q, j.idx_v))
         .collect();
-    let mut tau = vec![0.0; model.nv];
+    let mut tau = vec![0.0; model.nv()];
 
     let steps = (seconds / options.dt).round() as usize;
     // TRACE=n prints the state every n steps.
@@ -308,7 +308,7 @@ fn main() {
         "{} (nv = {}), {} sole boxes and {} other shapes, dt = {} ms, {substeps} substeps, \
          {seconds} s simulated",
         robot.label(),
-        model.nv,
+        model.nv(),
         soles.len(),
         options.contact_shapes.len() - soles.len(),
         options.dt * 1e3

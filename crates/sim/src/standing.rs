@@ -74,7 +74,7 @@ pub fn sole_shapes(
 pub fn sole_boxes(model: &Model, feet: &[usize], sole: (f64, f64)) -> Vec<ContactShape> {
     let mut shapes = Vec::new();
     for &f in feet {
-        let frame = &model.frames[f];
+        let frame = &model.frames()[f];
         let Some(body) = frame.body else { continue };
         let centre = frame.placement.rotation * Vector3::new(0.0, 0.0, SOLE_THICKNESS / 2.0)
             + frame.placement.translation;
@@ -105,7 +105,7 @@ pub fn lowest_frame_height(model: &Model, q: &DVector<f64>) -> f64 {
     mb::forward_kinematics_positions(model, &mut data, q.as_slice());
     mb::update_frame_placements(model, &mut data);
     model
-        .frames
+        .frames()
         .iter()
         .enumerate()
         .filter(|(_, f)| f.body.is_some())

@@ -162,7 +162,7 @@ fn multibody_links_report_their_contact_forces() {
     let mut sim = RapierSim::new(&model, &options).unwrap();
     let mut q = model.neutral();
     q[2] = 0.06;
-    sim.set_state(q.as_slice(), DVector::zeros(model.nv).as_slice())
+    sim.set_state(q.as_slice(), DVector::zeros(model.nv()).as_slice())
         .unwrap();
     for _ in 0..1000 {
         sim.step().unwrap();

@@ -80,7 +80,7 @@ fn drop(model: &Model, shapes: &[ContactShape], feet: &[&str], tilt: Vector3<f64
     let rotation = UnitQuaternion::from_scaled_axis(tilt);
     q.as_mut_slice()[3..7].copy_from_slice(rotation.as_ref().coords.as_slice());
     q[2] += height - lowest(model, &q, shapes);
-    sim.set_state(q.as_slice(), DVector::zeros(model.nv).as_slice())
+    sim.set_state(q.as_slice(), DVector::zeros(model.nv()).as_slice())
         .unwrap();
     let steps = (seconds / sim.dt()).round() as usize;
     let mut lowest_ever = f64::INFINITY;
@@ -199,7 +199,7 @@ fn shapes_leave_the_inertias_intact() {
     };
     let sim = RapierSim::new(&model, &options).unwrap();
     let mut worst = 0.0f64;
-    for ((_, body), inertia) in sim.world().bodies.iter().zip(&model.inertias) {
+    for ((_, body), inertia) in sim.world().bodies.iter().zip(model.inertias()) {
         let mprops = &body.mass_properties().local_mprops;
         let tensor = mprops.reconstruct_inertia_matrix().to_cols_array();
         let expected = inertia.rotational;

@@ -29,7 +29,7 @@ fn max_abs(x: impl IntoIterator<Item = f64>) -> f64 {
 fn mass_matrix_matches_crba_up_to_the_velocity_coordinates() {
     let model = humanoid();
     assert!(
-        model.inertias[0].lever.norm() > 0.05,
+        model.inertias()[0].lever.norm() > 0.05,
         "the test needs a root CoM offset"
     );
     let mut sim = RapierSim::new(&model, &free_space(1e-3)).unwrap();
@@ -40,7 +40,7 @@ fn mass_matrix_matches_crba_up_to_the_velocity_coordinates() {
         let m_rapier = sim.rapier_mass_matrix().unwrap();
         let m_saffron = crba(&model, &mut data, q.as_slice()).clone();
         let x = velocity_map(
-            model.nv,
+            model.nv(),
             &base_rotation(q.as_slice()),
             &sim.root_com_offset(),
         );
@@ -51,7 +51,7 @@ fn mass_matrix_matches_crba_up_to_the_velocity_coordinates() {
         assert!(err <= 1e-9 * scale, "mass matrices differ by {err:e}");
         // The same with the root's CoM offset ignored (X built with c = 0) is far off.
         let x0 = velocity_map(
-            model.nv,
+            model.nv(),
             &base_rotation(q.as_slice()),
             &nalgebra::Vector3::zeros(),
         );
@@ -79,7 +79,7 @@ fn free_accelerations_match_aba() {
             &mut data,
             q.as_slice(),
             v.as_slice(),
-            &vec![0.0; model.nv],
+            &vec![0.0; model.nv()],
         )
         .clone();
         let c = sim.root_com_offset();
@@ -226,7 +226,7 @@ fn rotational_inertias_reach_rapier_intact() {
         Matrix::from_cols(col(0), col(1), col(2))
     };
     let (mut worst_ours, mut worst_upstream) = (0.0f64, 0.0f64);
-    for inertia in &model.inertias {
+    for inertia in model.inertias() {
         let r = inertia.rotational;
         let scale = max_abs(r.iter().copied());
         let ours = saffron_sim::rapier::mass_properties(inertia.mass, &inertia.lever, &r)

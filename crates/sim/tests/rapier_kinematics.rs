@@ -60,19 +60,19 @@ fn every_fixture_robot_matches_saffron() {
             let m_saffron = crba(&model, &mut data, q.as_slice()).clone();
             let x = if model.is_floating() {
                 velocity_map(
-                    model.nv,
+                    model.nv(),
                     &base_rotation(q.as_slice()),
-                    &model.inertias[0].lever,
+                    &model.inertias()[0].lever,
                 )
             } else {
-                nalgebra::DMatrix::identity(model.nv, model.nv)
+                nalgebra::DMatrix::identity(model.nv(), model.nv())
             };
             let expected = x.transpose() * &m_saffron * &x;
             let dm = (sim.rapier_mass_matrix().unwrap() - &expected).amax() / expected.amax();
             println!(
                 "{:9} nv {:2}: pose error {worst_t:.1e} m, {worst_r:.1e}; state round trip {dq:.1e}, \
                  {dv:.1e}; mass matrix {dm:.1e} relative",
-                model.name, model.nv
+                model.name, model.nv()
             );
             assert!(
                 worst_t < 1e-12 && worst_r < 1e-12,

@@ -14,7 +14,7 @@ fn nan_torque_is_a_typed_error_naming_step_and_joint() {
     for _ in 0..3 {
         sim.step().unwrap();
     }
-    let mut tau = vec![0.0; model.nv];
+    let mut tau = vec![0.0; model.nv()];
     tau[20] = f64::NAN;
     let err = sim.apply_joint_torques(&tau).unwrap_err();
     println!("{err}");
@@ -61,7 +61,7 @@ fn absurd_torque_is_a_typed_error_naming_the_step() {
     let model = humanoid();
     let mut sim = RapierSim::new(&model, &RapierOptions::default()).unwrap();
     sim.step().unwrap();
-    let mut tau = vec![0.0; model.nv];
+    let mut tau = vec![0.0; model.nv()];
     tau[9] = 1e300;
     sim.apply_joint_torques(&tau).unwrap();
     let err = sim.step().unwrap_err();

@@ -87,7 +87,7 @@ fn biped_collapsing() -> Trajectory {
         .translation
         .z;
     q[2] += 1e-3 - sole_height;
-    sim.set_state(q.as_slice(), DVector::zeros(model.nv).as_slice())
+    sim.set_state(q.as_slice(), DVector::zeros(model.nv()).as_slice())
         .unwrap();
     run(sim)
 }

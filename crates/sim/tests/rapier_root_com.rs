@@ -67,8 +67,8 @@ fn raw_rapier_moves_an_offset_roots_frame_with_its_com_velocity() {
     let mut world = PhysicsWorld::new();
     world.gravity = Vector::ZERO;
     world.integration_parameters.dt = 1e-3;
-    let base = &model.inertias[0];
-    let arm = &model.inertias[1];
+    let base = &model.inertias()[0];
+    let arm = &model.inertias()[1];
     let props = |i: &saffron_multibody::spatial::Inertia| {
         let r = i.rotational;
         MassProperties::new(
@@ -113,7 +113,7 @@ fn raw_rapier_moves_an_offset_roots_frame_with_its_com_velocity() {
 
     let mut q = model.neutral();
     q[2] = 1.0;
-    let mut v = nalgebra::DVector::zeros(model.nv);
+    let mut v = nalgebra::DVector::zeros(model.nv());
     v[0] = 0.3;
     v[3] = 1.0;
     v[4] = -1.5;
@@ -130,7 +130,7 @@ fn raw_rapier_moves_an_offset_roots_frame_with_its_com_velocity() {
 
     let mut data = Data::new(&model);
     let m_true = crba(&model, &mut data, q.as_slice()).clone();
-    let x = velocity_map(model.nv, &base_rotation(q.as_slice()), &base.lever);
+    let x = velocity_map(model.nv(), &base_rotation(q.as_slice()), &base.lever);
     let err = (&m_raw - x.transpose() * &m_true * &x).amax();
     println!("raw rapier mass matrix vs CRBA in [v_com, ω] coordinates: {err:.3e}");
     assert!(err < 1e-12);
@@ -177,7 +177,7 @@ fn backend_handles_the_roots_com_offset() {
     let mut data = Data::new(&model);
     let mut q = model.neutral();
     q[2] = 1.0;
-    let mut v = nalgebra::DVector::zeros(model.nv);
+    let mut v = nalgebra::DVector::zeros(model.nv());
     v[0] = 0.3;
     v[3] = 1.0;
     v[4] = -1.5;
@@ -188,9 +188,9 @@ fn backend_handles_the_roots_com_offset() {
     let m_rapier = sim.rapier_mass_matrix().unwrap();
     let m_true = crba(&model, &mut data, q.as_slice()).clone();
     let x = velocity_map(
-        model.nv,
+        model.nv(),
         &base_rotation(q.as_slice()),
-        &model.inertias[0].lever,
+        &model.inertias()[0].lever,
     );
     let err = (&m_rapier - x.transpose() * &m_true * &x).amax();
     println!("backend mass matrix error {err:.3e}");

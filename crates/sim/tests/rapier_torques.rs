@@ -94,7 +94,7 @@ fn random_torques_on_the_humanoid_match_aba() {
     let mut rng = Rng::new(99);
     // Torques scaled by each joint's inertia, so every joint accelerates by O(10) rad/s².
     let m = saffron_multibody::crba(&model, &mut data, q.as_slice()).clone();
-    let mut tau = DVector::from_fn(model.nv, |k, _| 10.0 * m[(k, k)] * rng.next());
+    let mut tau = DVector::from_fn(model.nv(), |k, _| 10.0 * m[(k, k)] * rng.next());
     for k in 0..6 {
         tau[k] = 0.0;
     }
@@ -106,7 +106,7 @@ fn random_torques_on_the_humanoid_match_aba() {
         tau.as_slice(),
     )
     .clone();
-    let c = model.inertias[0].lever;
+    let c = model.inertias()[0].lever;
     let expected = rapier_acceleration(q.as_slice(), v.as_slice(), a.as_slice(), &c);
     let scale = expected.amax();
     for mechanism in MECHANISMS {
@@ -143,7 +143,7 @@ fn torque_input_is_checked() {
             ..
         })
     ));
-    let mut tau = vec![0.0; model.nv];
+    let mut tau = vec![0.0; model.nv()];
     tau[9] = f64::NAN;
     let err = sim.apply_joint_torques(&tau).unwrap_err();
     println!("{err}");
@@ -151,5 +151,5 @@ fn torque_input_is_checked() {
         matches!(&err, RapierError::NonFiniteTorque { step: 1, quantity, .. }
         if quantity == "tau[9] (joint 'left_knee_joint')")
     );
-    assert_eq!(sim.joint_torques(), &vec![0.0; model.nv][..]);
+    assert_eq!(sim.joint_torques(), &vec![0.0; model.nv()][..]);
 }

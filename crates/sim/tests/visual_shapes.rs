@@ -65,7 +65,7 @@ fn g1_meshes_are_hulls_and_links_without_drawable_visuals_show_their_collision_s
             .any(|s| s.shape.body == Some(body) && s.from_visual == visual)
     };
     for body in 0..model.njoints() {
-        if model.inertias[body].mass > 0.0 {
+        if model.inertias()[body].mass > 0.0 {
             assert!(drawn(body, true) || drawn(body, false), "body {body}");
         }
         assert!(!(drawn(body, true) && drawn(body, false)), "body {body}");

@@ -107,7 +107,7 @@ pub fn update_task_dynamics(
     if state.full_posture {
         return full_posture_dynamics(data, state);
     }
-    let (n, nv) = (state.x.len(), model.nv);
+    let (n, nv) = (state.x.len(), model.nv());
     // Jᵀ, then M⁻¹ Jᵀ column by column (the sparse factorization of M).
     state.jacobian_t.tr_copy_from(&state.jacobian);
     state

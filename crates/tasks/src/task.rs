@@ -150,7 +150,7 @@ impl Task {
     /// The ids of two frames that can move relative to each other: on different bodies.
     fn frame_pair(model: &Model, frame: &str, base: &str) -> Result<(usize, usize), TaskError> {
         let (f, b) = (Task::frame(model, frame)?, Task::frame(model, base)?);
-        if model.frames[f].body == model.frames[b].body {
+        if model.frames()[f].body == model.frames()[b].body {
             return Err(TaskError::SameBody {
                 frame: frame.to_string(),
                 base: base.to_string(),
@@ -197,7 +197,7 @@ impl Task {
                 let id = model
                     .joint_id(name)
                     .ok_or_else(|| TaskError::UnknownJoint(name.to_string()))?;
-                if model.joints[id].kind == JointKind::FreeFlyer {
+                if model.joints()[id].kind == JointKind::FreeFlyer {
                     return Err(TaskError::MultiDofJoint(name.to_string()));
                 }
                 Ok(id)
@@ -223,10 +223,10 @@ impl Task {
             dofs
         };
         let frame_support = |frame: usize| -> Vec<usize> {
-            let Some(body) = model.frames[frame].body else {
+            let Some(body) = model.frames()[frame].body else {
                 return Vec::new();
             };
-            let joint = &model.joints[body];
+            let joint = &model.joints()[body];
             dof_support(joint.idx_v + joint.nv() - 1)
         };
         let union = |a: usize, b: usize| -> Vec<usize> {
@@ -248,11 +248,11 @@ impl Task {
             }
             TaskKind::JointPosture { joints } => joints
                 .iter()
-                .map(|&j| dof_support(model.joints[j].idx_v))
+                .map(|&j| dof_support(model.joints()[j].idx_v))
                 .collect(),
             TaskKind::CenterOfMass
             | TaskKind::RelativeComToFrame { .. }
-            | TaskKind::RelativeComInFrame { .. } => vec![(0..model.nv).collect(); self.dim()],
+            | TaskKind::RelativeComInFrame { .. } => vec![(0..model.nv()).collect(); self.dim()],
         }
     }
 
@@ -262,7 +262,7 @@ impl Task {
     pub fn describe(&self, model: &Model) -> String {
         let name = |frame: &usize| {
             model
-                .frames
+                .frames()
                 .get(*frame)
                 .map_or_else(|| format!("frame {frame}"), |f| format!("'{}'", f.name))
         };
@@ -336,7 +336,7 @@ pub struct TaskState {
 
 impl TaskState {
     pub fn new(model: &Model, task: &Task) -> TaskState {
-        let (n, nv) = (task.dim(), model.nv);
+        let (n, nv) = (task.dim(), model.nv());
         TaskState {
             x: DVector::zeros(n),
             xdot: DVector::zeros(n),
@@ -363,12 +363,12 @@ fn is_full_posture(model: &Model, task: &Task) -> bool {
     let TaskKind::JointPosture { joints } = &task.kind else {
         return false;
     };
-    model.joints.first().map(|j| j.kind) == Some(JointKind::FreeFlyer)
-        && joints.len() + 6 == model.nv
+    model.joints().first().map(|j| j.kind) == Some(JointKind::FreeFlyer)
+        && joints.len() + 6 == model.nv()
         && joints
             .iter()
             .enumerate()
-            .all(|(r, &j)| model.joints[j].idx_v == 6 + r && model.joints[j].nv() == 1)
+            .all(|(r, &j)| model.joints()[j].idx_v == 6 + r && model.joints()[j].nv() == 1)
 }
 
 impl Task {
@@ -419,7 +419,7 @@ impl Task {
             }
             TaskKind::JointPosture { joints } => {
                 for (r, &j) in joints.iter().enumerate() {
-                    let joint = &model.joints[j];
+                    let joint = &model.joints()[j];
                     state.x[r] = q[joint.idx_q];
                     state.jacobian[(r, joint.idx_v)] = 1.0;
                 }
@@ -530,7 +530,7 @@ fn relative_orientation(
     let omega_b = omega(base);
     let b = rotation_t * (alpha(frame) - alpha(base) - omega_b.cross(&(omega(frame) - omega_b)));
     state.bias.copy_from(&b);
-    for c in 0..model.nv {
+    for c in 0..model.nv() {
         let mut column = state.jacobian.fixed_view_mut::<3, 1>(0, c);
         let world: Vector3<f64> = column.clone_owned();
         column.copy_from(&(rotation_t * world));
@@ -573,7 +573,7 @@ fn relative_com_in_frame(
         state.x[r] = x[axis];
         state.bias[r] = b[axis];
     }
-    for c in 0..model.nv {
+    for c in 0..model.nv() {
         let linear = data.com_jacobian.column(c) - state.frame_jacobian.fixed_view::<3, 1>(0, c);
         let angular = state.frame_jacobian.fixed_view::<3, 1>(3, c);
         let local = rotation_t * (linear + skew_d * angular);

@@ -45,7 +45,7 @@ impl InverseDynamicsController {
             self.foot_nominal[i] = data.o_m_f[frame];
         }
         for (r, &dof) in self.actuated.iter().enumerate() {
-            let joint = &model.joints[model.dof_joint(dof)];
+            let joint = &model.joints()[model.dof_joint(dof)];
             self.posture_reference[r] = q[joint.idx_q];
         }
     }

@@ -47,7 +47,7 @@ impl InverseDynamicsController {
         model: &Model,
         data: &Data,
     ) -> Result<(), ControlError> {
-        let nv = model.nv;
+        let nv = model.nv();
         self.minv_st.fill(0.0);
         for (i, &dof) in self.actuated.iter().enumerate() {
             let column = &mut self.minv_st.as_mut_slice()[i * nv..(i + 1) * nv];
@@ -131,7 +131,7 @@ impl InverseDynamicsController {
     /// The active feet's `J_c`, `M⁻¹ J_cᵀ` and `a_c = −K_p e − K_d ė − J̇_c v` into their block
     /// (the `J_c M⁻¹ h` part of its right side is added by the caller).
     pub(super) fn stack_contacts(&mut self, model: &Model, data: &Data) {
-        let nv = model.nv;
+        let nv = model.nv();
         let k = self.active_count();
         let (kp, kd) = (self.gains.contact_kp, self.gains.contact_kd);
         let block = &mut self.blocks[k];

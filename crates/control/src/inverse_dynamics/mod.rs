@@ -159,7 +159,7 @@ impl InverseDynamicsController {
         let posture_task =
             Task::joint_posture(model, &actuated_joint_names(model)).map_err(unknown)?;
         let actuated = actuated_dofs(model);
-        let (nv, na) = (model.nv, actuated.len());
+        let (nv, na) = (model.nv(), actuated.len());
         let layout = Layout::new(nf, na);
         let shape = QpShape {
             n: na,
@@ -302,8 +302,8 @@ impl InverseDynamicsController {
     /// # Errors
     /// Before any work, without allocating: [`ControlError::ModelMismatch`] if `model` is not
     /// of the size the controller was built for; [`ControlError::Data`] if `data` was not built
-    /// for `model`; [`ControlError::WrongLength`] if `q` does not have `model.nq` entries or
-    /// `v` `model.nv`; [`ControlError::NonFiniteInput`] for a non-finite state. Then
+    /// for `model`; [`ControlError::WrongLength`] if `q` does not have `model.nq()` entries or
+    /// `v` `model.nv()`; [`ControlError::NonFiniteInput`] for a non-finite state. Then
     /// [`ControlError::SingularContacts`] or [`ControlError::NonFiniteTorque`] from the cycle.
     pub fn compute(
         &mut self,

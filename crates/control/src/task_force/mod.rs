@@ -93,7 +93,7 @@ pub enum Feedback {
 /// limit is zero (SAFF's trunk rides a passive prismatic root).
 pub fn actuated_dofs(model: &Model) -> Vec<usize> {
     model
-        .joints
+        .joints()
         .iter()
         .filter(|j| j.kind != JointKind::FreeFlyer && j.limits.effort > 0.0)
         .flat_map(|j| j.idx_v..j.idx_v + j.nv())
@@ -205,7 +205,7 @@ pub fn effort_limits(model: &Model) -> DVector<f64> {
         actuated.len(),
         actuated
             .iter()
-            .map(|&k| model.joints[model.dof_joint(k)].limits.effort),
+            .map(|&k| model.joints()[model.dof_joint(k)].limits.effort),
     )
 }
 
@@ -317,8 +317,8 @@ impl TaskForceController {
             chain_scale: vec![1.0; chain_of.iter().max().map_or(0, |c| c + 1)],
             chain_of,
             feedback_k: tasks_dims.iter().map(|&n| DVector::zeros(n)).collect(),
-            generalized: DVector::zeros(model.nv),
-            zero_velocity: vec![0.0; model.nv],
+            generalized: DVector::zeros(model.nv()),
+            zero_velocity: vec![0.0; model.nv()],
             timings: CycleTimings::default(),
             actuated,
         }
@@ -385,8 +385,8 @@ impl TaskForceController {
     /// Before any work, without allocating: [`ControlError::References`] if `references` does
     /// not hold one reference per task; [`ControlError::ModelMismatch`] if `model` is not of
     /// the size the controller was built for; [`ControlError::Data`] if `data` was not built
-    /// for `model`; [`ControlError::WrongLength`] if `q` does not have `model.nq` entries or
-    /// `v` `model.nv`; [`ControlError::NonFiniteInput`] for a non-finite state or reference;
+    /// for `model`; [`ControlError::WrongLength`] if `q` does not have `model.nq()` entries or
+    /// `v` `model.nv()`; [`ControlError::NonFiniteInput`] for a non-finite state or reference;
     /// [`ControlError::GainLength`] or [`ControlError::NonFiniteGain`] if a task's gains
     /// ([`Self::tasks`]) do not have one finite value per task row. Then the errors of the
     /// cycle itself (singular task inertias or allocation, non-finite torques).

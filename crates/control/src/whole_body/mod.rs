@@ -89,11 +89,11 @@ fn name_massless_joints(model: &Model, data: &Data, error: ControlError) -> Cont
         return error;
     };
     let m = &data.mass_matrix;
-    let largest = (0..model.nv).map(|k| m[(k, k)]).fold(0.0, f64::max);
+    let largest = (0..model.nv()).map(|k| m[(k, k)]).fold(0.0, f64::max);
     let joints: Vec<String> = actuated_dofs(model)
         .into_iter()
         .filter(|&k| m[(k, k)] <= 1e-9 * largest)
-        .map(|k| model.joints[model.dof_joint(k)].name.clone())
+        .map(|k| model.joints()[model.dof_joint(k)].name.clone())
         .collect();
     if joints.is_empty() {
         error

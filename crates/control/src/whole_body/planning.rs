@@ -69,7 +69,7 @@ pub(crate) fn trunk_frame(model: &Model, config: &WholeBodyConfig) -> Result<Str
     match &config.trunk {
         Some(name) => Ok(name.clone()),
         None => model
-            .frames
+            .frames()
             .iter()
             .find(|f| f.body == Some(0))
             .map(|f| f.name.clone())
@@ -81,7 +81,7 @@ pub(crate) fn trunk_frame(model: &Model, config: &WholeBodyConfig) -> Result<Str
 pub(crate) fn actuated_joint_names(model: &Model) -> Vec<&str> {
     let actuated = actuated_dofs(model);
     model
-        .joints
+        .joints()
         .iter()
         .filter(|j| actuated.contains(&j.idx_v))
         .map(|j| j.name.as_str())

@@ -122,7 +122,7 @@ impl WholeBodyController {
         q: &[f64],
     ) -> Result<(LoopSpectrum, LoopSpectrum), ControlError> {
         let dt = self.dt;
-        let rest = vec![0.0; model.nv];
+        let rest = vec![0.0; model.nv()];
         let mut data = Data::new(model);
         let actuated = actuated_dofs(model);
         let mut policy = |q: &[f64], v: &[f64], tau: &mut [f64]| {

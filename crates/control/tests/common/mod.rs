@@ -67,7 +67,7 @@ pub fn robot(urdf: &str, feet: Vec<String>, trunk: Option<&str>, sole: (f64, f64
     let model = load_urdf(repo_path(urdf), Root::FreeFlyer).unwrap();
     let mut q = model.neutral();
     for (name, angle) in CROUCH {
-        let joint = &model.joints[model.joint_id(name).unwrap()];
+        let joint = &model.joints()[model.joint_id(name).unwrap()];
         q[joint.idx_q] = angle;
     }
     stand(&model, &feet, &mut q);
@@ -105,7 +105,7 @@ pub fn g1() -> Robot {
     }
     let mut q = model.neutral();
     for (name, angle) in CROUCH {
-        let joint = &model.joints[model.joint_id(name).unwrap()];
+        let joint = &model.joints()[model.joint_id(name).unwrap()];
         q[joint.idx_q] = angle;
     }
     stand(&model, &feet, &mut q);

@@ -125,10 +125,13 @@ pub fn run_whole_body_observed(
     mb::update_frame_placements(model, &mut data);
     let initial_relative = mb::center_of_mass(model, &mut data, setup.q_nominal.as_slice())
         - data.o_m_f[feet[0]].translation;
-    let foot_bodies: Vec<usize> = feet.iter().filter_map(|&f| model.frames[f].body).collect();
+    let foot_bodies: Vec<usize> = feet
+        .iter()
+        .filter_map(|&f| model.frames()[f].body)
+        .collect();
     let actuated = actuated_dofs(model);
     let limits = effort_limits(model);
-    let mut tau_full = vec![0.0; model.nv];
+    let mut tau_full = vec![0.0; model.nv()];
     let mut torques = DVector::zeros(actuated.len());
     let mut run = WholeBodyRun {
         break_time: scenario.ground.map(|g| g.0),

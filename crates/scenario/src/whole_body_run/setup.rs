@@ -42,13 +42,13 @@ fn add_joint_angles(
 ) -> Result<(), RunError> {
     for (joint, angle) in angles {
         let j = joint_index(model, joint)
-            .filter(|&j| model.joints[j].nq() == 1)
+            .filter(|&j| model.joints()[j].nq() == 1)
             .ok_or_else(|| ScenarioModelError::NoSuchJoint {
                 model: model.name.clone(),
                 table: table.to_string(),
                 joint: joint.clone(),
             })?;
-        q[model.joints[j].idx_q] += angle;
+        q[model.joints()[j].idx_q] += angle;
     }
     Ok(())
 }
@@ -88,7 +88,7 @@ impl Setup {
         data: &mut Data,
     ) -> Result<WholeBodyController, RunError> {
         let config = self.controller_config(scenario);
-        let rest = DVector::zeros(self.model.nv);
+        let rest = DVector::zeros(self.model.nv());
         let q = self.q_nominal.as_slice();
         let mut controller =
             WholeBodyController::new(&self.model, data, &config, kind, q, rest.as_slice())
@@ -215,7 +215,7 @@ pub fn setup(scenario: &WholeBodyScenario) -> Result<Setup, RunError> {
     for axis in 0..3 {
         q[axis] += scenario.perturbation.base_offset[axis];
     }
-    let mut v = DVector::zeros(model.nv);
+    let mut v = DVector::zeros(model.nv());
     // The free-flyer's linear velocity is in the base frame.
     let rotation = base_rotation(&q);
     let push = rotation.inverse() * Vector3::from(scenario.perturbation.base_velocity);
@@ -229,7 +229,7 @@ pub fn setup(scenario: &WholeBodyScenario) -> Result<Setup, RunError> {
         eprintln!("warning: {}: {summary}", path.display());
     }
     let urdf_shapes = link_shapes.shapes;
-    let foot_bodies: Vec<Option<usize>> = feet.iter().map(|&f| model.frames[f].body).collect();
+    let foot_bodies: Vec<Option<usize>> = feet.iter().map(|&f| model.frames()[f].body).collect();
     let mut shapes: Vec<ContactShape> = urdf_shapes
         .into_iter()
         .filter(|s| !foot_bodies.contains(&s.body))
@@ -254,22 +254,22 @@ pub fn setup(scenario: &WholeBodyScenario) -> Result<Setup, RunError> {
 /// foot on the trunk's body or on no moving body at all.
 fn check_feet(model: &Model, scenario: &WholeBodyScenario, feet: &[usize]) -> Result<(), String> {
     let names = &scenario.feet;
-    let body_name = |body: usize| model.joints[body].name.clone();
+    let body_name = |body: usize| model.joints()[body].name.clone();
     let trunk = match &scenario.trunk {
-        Some(name) => model.frame_id(name).and_then(|f| model.frames[f].body),
+        Some(name) => model.frame_id(name).and_then(|f| model.frames()[f].body),
         None => Some(0),
     };
     for (i, &frame) in feet.iter().enumerate() {
         if names[..i].contains(&names[i]) {
             return Err(format!("[robot] feet: '{}' is named twice", names[i]));
         }
-        let Some(body) = model.frames[frame].body else {
+        let Some(body) = model.frames()[frame].body else {
             return Err(format!(
                 "[robot] feet: '{}' is fixed to the world, not on a moving body",
                 names[i]
             ));
         };
-        if let Some(j) = (0..i).find(|&j| model.frames[feet[j]].body == Some(body)) {
+        if let Some(j) = (0..i).find(|&j| model.frames()[feet[j]].body == Some(body)) {
             return Err(format!(
                 "[robot] feet: '{}' and '{}' are on the same body (after joint '{}'): one contact",
                 names[j],

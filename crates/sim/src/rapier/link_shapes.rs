@@ -367,7 +367,7 @@ fn searched(urdf_dir: &Path, package_path: &[PathBuf]) -> String {
 /// Capsules fitted to `body` from its inertia and its child joints (the module docs give the
 /// rule); none for a massless body.
 pub fn fitted_capsules(model: &Model, body: usize) -> Vec<ContactShape> {
-    let inertia = &model.inertias[body];
+    let inertia = &model.inertias()[body];
     let mass = inertia.mass;
     if mass.is_nan() || mass <= 0.0 {
         return Vec::new();
@@ -379,7 +379,7 @@ pub fn fitted_capsules(model: &Model, body: usize) -> Vec<ContactShape> {
             .clamp(CAPSULE_RADIUS_MIN, CAPSULE_RADIUS_MAX)
     };
     let segments: Vec<Vector3<f64>> = model
-        .joints
+        .joints()
         .iter()
         .filter(|j| j.parent == Some(body))
         .map(|j| j.placement.translation)

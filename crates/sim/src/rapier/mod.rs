@@ -214,16 +214,16 @@ impl RapierSim {
         } = articulated;
         let contacts = no_contacts(&contact_bodies);
         let (q_names, v_names) = coordinate_names(model);
-        let body_names = model.joints.iter().map(|j| j.name.clone()).collect();
+        let body_names = model.joints().iter().map(|j| j.name.clone()).collect();
         let ngen = match articulation {
-            Articulation::Multibody { .. } => model.nv,
+            Articulation::Multibody { .. } => model.nv(),
             _ => 0,
         };
         RapierSim {
             world,
             dt: options.dt,
-            nq: model.nq,
-            nv: model.nv,
+            nq: model.nq(),
+            nv: model.nv(),
             articulation,
             bodies,
             local_com,
@@ -236,9 +236,9 @@ impl RapierSim {
             contact_bodies,
             contacts,
             torque_mechanism: options.torque_mechanism,
-            tau: vec![0.0; model.nv],
+            tau: vec![0.0; model.nv()],
             q: model.neutral(),
-            v: DVector::zeros(model.nv),
+            v: DVector::zeros(model.nv()),
             gen_scratch: vec![0.0; ngen],
             q_names,
             v_names,

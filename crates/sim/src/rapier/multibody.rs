@@ -60,7 +60,7 @@ impl FrameOffsets {
     /// The offsets of `model`'s bodies.
     pub(super) fn of(model: &Model) -> Self {
         FrameOffsets {
-            root_com: model.is_floating().then(|| model.inertias[0].lever),
+            root_com: model.is_floating().then(|| model.inertias()[0].lever),
         }
     }
 
@@ -128,11 +128,11 @@ fn insert_bodies(
     let mut saffron_pose: Vec<Se3> = Vec::with_capacity(nb);
     let mut bodies = Vec::with_capacity(nb);
     let mut local_com = Vec::with_capacity(nb);
-    for (i, joint) in model.joints.iter().enumerate() {
+    for (i, joint) in model.joints().iter().enumerate() {
         let parent_pose = joint.parent.map_or(Se3::identity(), |p| saffron_pose[p]);
         let pose = parent_pose.compose(&joint.placement);
         saffron_pose.push(pose);
-        let inertia = &model.inertias[i];
+        let inertia = &model.inertias()[i];
         let com = offsets.offset(i).inverse().act_point(&inertia.lever);
         let mprops = mass_properties(inertia.mass, &com, &inertia.rotational);
         let rb = RigidBodyBuilder::dynamic()
@@ -156,13 +156,13 @@ fn insert_joints(
 ) -> Result<(), RapierError> {
     // The fixed world body, if anything hangs from it.
     let needs_world_body = model
-        .joints
+        .joints()
         .iter()
         .any(|j| j.parent.is_none() && j.kind != JointKind::FreeFlyer);
     let world_body = needs_world_body.then(|| world.insert_body(RigidBodyBuilder::fixed()));
 
     // Multibody joints, in Model order: link k+… follow the depth-first joint order.
-    for (i, joint) in model.joints.iter().enumerate() {
+    for (i, joint) in model.joints().iter().enumerate() {
         let (axis, locked) = match joint.kind {
             JointKind::FreeFlyer => continue,
             JointKind::Revolute { axis } | JointKind::Continuous { axis } => {
@@ -198,7 +198,7 @@ fn insert_joints(
 /// How the bodies move: not at all, as one free rigid body, or as a rapier multibody.
 fn articulation(world: &PhysicsWorld, model: &Model, bodies: &[RigidBodyHandle]) -> Articulation {
     let one_dof_joints = model
-        .joints
+        .joints()
         .iter()
         .filter(|j| j.kind != JointKind::FreeFlyer)
         .count();
@@ -239,13 +239,13 @@ fn settle_multibody(
     mb.forward_kinematics(&world.bodies, true);
     mb.damping_mut().fill(0.0);
     mb.set_self_contacts_enabled(false);
-    if mb.ndofs() != model.nv {
+    if mb.ndofs() != model.nv() {
         return Err(RapierError::UnsupportedModel {
             joint: model.name.clone(),
             why: "gave a rapier multibody with a different number of DoFs",
         });
     }
-    for (i, joint) in model.joints.iter().enumerate() {
+    for (i, joint) in model.joints().iter().enumerate() {
         let (axis, prismatic) = match joint.kind {
             JointKind::FreeFlyer => continue,
             JointKind::Revolute { axis } | JointKind::Continuous { axis } => (axis, false),
@@ -303,7 +303,7 @@ pub(super) fn translation(t: Vector3<f64>) -> Se3 {
 }
 
 pub(super) fn check_model(model: &Model) -> Result<(), RapierError> {
-    for (i, joint) in model.joints.iter().enumerate() {
+    for (i, joint) in model.joints().iter().enumerate() {
         let unsupported = |why| {
             Err(RapierError::UnsupportedModel {
                 joint: joint.name.clone(),
@@ -316,7 +316,7 @@ pub(super) fn check_model(model: &Model) -> Result<(), RapierError> {
         if joint.parent.is_some_and(|p| p >= i) {
             return unsupported("has a parent that does not come before it");
         }
-        let inertia = &model.inertias[i];
+        let inertia = &model.inertias()[i];
         let physical = inertia.mass.is_finite()
             && inertia.mass >= 0.0
             && inertia.lever.iter().all(|x| x.is_finite())

@@ -225,7 +225,7 @@ pub(crate) fn urdf_elements(
         if elements.is_empty() {
             continue;
         }
-        let Some(frame) = model.frame_id(&link.name).map(|f| &model.frames[f]) else {
+        let Some(frame) = model.frame_id(&link.name).map(|f| &model.frames()[f]) else {
             warnings.push(format!(
                 "link '{}': not a frame of model '{}', its {} {kind} shape(s) skipped",
                 link.name,

@@ -260,9 +260,9 @@ pub(super) fn check_input(
 
 /// `q[k] (…)`, `v[k] (…)` names for error messages.
 pub(super) fn coordinate_names(model: &Model) -> (Vec<String>, Vec<String>) {
-    let mut q = Vec::with_capacity(model.nq);
-    let mut v = Vec::with_capacity(model.nv);
-    for joint in &model.joints {
+    let mut q = Vec::with_capacity(model.nq());
+    let mut v = Vec::with_capacity(model.nv());
+    for joint in model.joints() {
         match joint.kind {
             JointKind::FreeFlyer => {
                 for (k, what) in ["x", "y", "z", "qx", "qy", "qz", "qw"].iter().enumerate() {

@@ -44,8 +44,8 @@ pub fn random_state(
 ) -> (DVector<f64>, DVector<f64>) {
     let mut rng = Rng::new(seed);
     let mut q = model.neutral();
-    let mut v = DVector::zeros(model.nv);
-    for joint in &model.joints {
+    let mut v = DVector::zeros(model.nv());
+    for joint in model.joints() {
         let (iq, iv) = (joint.idx_q, joint.idx_v);
         if joint.kind == JointKind::FreeFlyer {
             q[iq] = 0.1 * rng.next();
@@ -134,7 +134,7 @@ pub struct RapierSchemeReference<'m> {
 
 impl<'m> RapierSchemeReference<'m> {
     pub fn new(model: &'m Model, q: &[f64], v: &[f64]) -> Self {
-        let c = model.inertias[0].lever;
+        let c = model.inertias()[0].lever;
         let r = saffron_multibody::configuration::free_flyer_rotation(q);
         let com = Vector3::new(q[0], q[1], q[2]) + r * c;
         RapierSchemeReference {
@@ -145,20 +145,20 @@ impl<'m> RapierSchemeReference<'m> {
             rot: r,
             joints: DVector::from_column_slice(&q[7..]),
             u: rapier_velocity(q, v, &c),
-            tau: DVector::zeros(model.nv),
+            tau: DVector::zeros(model.nv()),
         }
     }
 
     /// The Saffron state `(q, v)`.
     pub fn saffron_state(&self) -> (DVector<f64>, DVector<f64>) {
-        let mut q = DVector::zeros(self.model.nq);
+        let mut q = DVector::zeros(self.model.nq());
         let p = self.com - self.rot * self.c;
         q.as_mut_slice()[..3].copy_from_slice(p.as_slice());
         let coords = self.rot.as_ref().coords;
         q.as_mut_slice()[3..7].copy_from_slice(coords.as_slice());
         q.as_mut_slice()[7..].copy_from_slice(self.joints.as_slice());
         let r = self.rot.to_rotation_matrix().into_inner();
-        let v = velocity_map(self.model.nv, &r, &self.c) * &self.u;
+        let v = velocity_map(self.model.nv(), &r, &self.c) * &self.u;
         (q, v)
     }
 

@@ -8,7 +8,8 @@
 //! where the paper splits them into `Λ Q q̇ + C x̃̇` (both vanish on SAFF, where `M` is constant).
 //! Eq. (17) then holds up to `½ x̃̇ᵀ Λ̇ x̃̇`, which is zero whenever `Λ` is constant (SAFF).
 
-use crate::task::{TaskError, TaskState};
+use crate::state::TaskState;
+use crate::task::TaskError;
 use nalgebra::{DMatrix, DVector};
 use saffron_multibody::{cholesky, Data, Model};
 

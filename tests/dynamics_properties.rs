@@ -160,13 +160,13 @@ fn gravity_from_subtrees_is_the_rnea_gravity() {
         let subtrees = mb::com::gravity_torques_from_subtrees(model, data).clone();
         assert!((&subtrees - &rnea).amax() < 1e-12 * scale, "{name}");
         let rest = vec![0.0; model.nv()];
-        saffron::tasks::update_dynamics(model, data, q, &rest);
+        saffron::multibody::compute_all_terms(model, data, q, &rest);
         assert!(
             (&data.gravity_torques - &rnea).amax() < 1e-12 * scale,
             "{name}"
         );
         assert_eq!(data.nonlinear_effects, data.gravity_torques, "{name}");
-        saffron::tasks::update_dynamics(model, data, q, v);
+        saffron::multibody::compute_all_terms(model, data, q, v);
         assert_eq!(data.gravity_torques, rnea, "{name}");
         assert_eq!(data.nonlinear_effects, h, "{name}");
     });

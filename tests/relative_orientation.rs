@@ -11,8 +11,9 @@ use common::repo_path;
 use nalgebra::{UnitQuaternion, Vector3};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
+use saffron::multibody::compute_all_terms;
 use saffron::multibody::{load_urdf, Data, Root};
-use saffron::tasks::{update_dynamics, Task, TaskState};
+use saffron::tasks::{Task, TaskState};
 
 #[test]
 fn sole_to_sole_orientation_is_the_ankle_roll_however_small() {
@@ -32,7 +33,7 @@ fn sole_to_sole_orientation_is_the_ankle_roll_however_small() {
         for exponent in -10..=-2 {
             let delta = 10f64.powi(exponent);
             q[roll] = delta;
-            update_dynamics(&model, &mut data, q.as_slice(), &v);
+            compute_all_terms(&model, &mut data, q.as_slice(), &v);
             task.update_kinematics(&model, &data, q.as_slice(), &v, &mut state);
             // The rolled sole turns about its ankle's axis (x of the soles, which stay
             // parallel otherwise): the rotation vector, in the right sole's axes, is δ x̂.

@@ -8,9 +8,10 @@ mod common;
 use common::{fixture, load_fixture_model, FIXTURE_ROBOTS};
 use rand::rngs::StdRng;
 use rand::SeedableRng;
+use saffron::multibody::compute_all_terms;
 use saffron::multibody::{self as mb, Data};
 use saffron::tasks::mptc::update_task_dynamics;
-use saffron::tasks::{update_dynamics, Task, TaskState};
+use saffron::tasks::{Task, TaskState};
 
 #[test]
 fn relative_com_to_frame_tasks_feel_no_gravity_on_free_floating_robots() {
@@ -28,7 +29,7 @@ fn relative_com_to_frame_tasks_feel_no_gravity_on_free_floating_robots() {
         for _ in 0..3 {
             let q = mb::random_configuration(&model, &mut rng);
             let v = mb::random_tangent(&model, &mut rng, 1.0);
-            update_dynamics(&model, &mut data, q.as_slice(), v.as_slice());
+            compute_all_terms(&model, &mut data, q.as_slice(), v.as_slice());
             com.update_kinematics(&model, &data, q.as_slice(), v.as_slice(), &mut com_state);
             update_task_dynamics(&model, &data, &mut com_state).unwrap();
             let expected = nalgebra::Vector3::new(0.0, 0.0, weight);

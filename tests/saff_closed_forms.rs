@@ -13,9 +13,10 @@ use nalgebra::DVector;
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use saffron::control::saff::{RelativeReference, SaffController, SaffControllerKind, SaffGains};
+use saffron::multibody::compute_all_terms;
 use saffron::multibody::{load_urdf, Data, Model, Root};
 use saffron::tasks::mptc::{desired_task_force, task_force, update_task_dynamics};
-use saffron::tasks::{update_dynamics, Task, TaskGains, TaskReference, TaskState};
+use saffron::tasks::{Task, TaskGains, TaskReference, TaskState};
 
 const M1: f64 = 40.0;
 const M2: f64 = 10.0;
@@ -108,7 +109,7 @@ impl SaffState {
 }
 
 fn task_at(model: &Model, data: &mut Data, task: &Task, s: &SaffState) -> TaskState {
-    update_dynamics(model, data, &s.q, &s.v);
+    compute_all_terms(model, data, &s.q, &s.v);
     let mut state = TaskState::new(model, task);
     task.update_kinematics(model, data, &s.q, &s.v, &mut state);
     update_task_dynamics(model, data, &mut state).unwrap();

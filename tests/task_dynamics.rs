@@ -8,9 +8,10 @@ use common::{fixture, load_fixture_model, FIXTURE_ROBOTS};
 use nalgebra::DMatrix;
 use rand::rngs::StdRng;
 use rand::SeedableRng;
+use saffron::multibody::compute_all_terms;
 use saffron::multibody::{self as mb, Data, Model};
 use saffron::tasks::mptc::update_task_dynamics;
-use saffron::tasks::{update_dynamics, Task, TaskState};
+use saffron::tasks::{Task, TaskState};
 
 fn check(model: &Model, task: &Task, label: &str) -> f64 {
     let mut rng = StdRng::seed_from_u64(5);
@@ -20,7 +21,7 @@ fn check(model: &Model, task: &Task, label: &str) -> f64 {
     for _ in 0..4 {
         let q = mb::random_configuration(model, &mut rng);
         let v = mb::random_tangent(model, &mut rng, 1.0);
-        update_dynamics(model, &mut data, q.as_slice(), v.as_slice());
+        compute_all_terms(model, &mut data, q.as_slice(), v.as_slice());
         task.update_kinematics(model, &data, q.as_slice(), v.as_slice(), &mut state);
         update_task_dynamics(model, &data, &mut state).unwrap();
         let minv = data.mass_matrix.clone().lu().try_inverse().unwrap();
@@ -103,7 +104,7 @@ fn jacobian_rows_vanish_outside_their_supports_and_the_restricted_solve_is_the_f
         for _ in 0..3 {
             let q = mb::random_configuration(&model, &mut rng);
             let v = mb::random_tangent(&model, &mut rng, 1.0);
-            update_dynamics(&model, &mut data, q.as_slice(), v.as_slice());
+            compute_all_terms(&model, &mut data, q.as_slice(), v.as_slice());
             for task in &tasks {
                 let mut state = TaskState::new(&model, task);
                 task.update_kinematics(&model, &data, q.as_slice(), v.as_slice(), &mut state);

@@ -9,9 +9,10 @@ use common::{far_and_near_frames, fixture, load_fixture_model, FIXTURE_ROBOTS};
 use nalgebra::{DVector, Rotation3, Vector3};
 use rand::rngs::StdRng;
 use rand::SeedableRng;
+use saffron::multibody::compute_all_terms;
 use saffron::multibody::{self as mb, Data, Model};
 use saffron::scenario::whole_body_run::base_rotation;
-use saffron::tasks::{update_dynamics, Task, TaskKind, TaskState};
+use saffron::tasks::{Task, TaskKind, TaskState};
 
 const EPSILON: f64 = 1e-6;
 
@@ -19,7 +20,7 @@ const EPSILON: f64 = 1e-6;
 fn evaluate(model: &Model, task: &Task, q: &DVector<f64>, v: &DVector<f64>) -> [DVector<f64>; 3] {
     let mut data = Data::new(model);
     let mut state = TaskState::new(model, task);
-    update_dynamics(model, &mut data, q.as_slice(), v.as_slice());
+    compute_all_terms(model, &mut data, q.as_slice(), v.as_slice());
     task.update_kinematics(model, &data, q.as_slice(), v.as_slice(), &mut state);
     let jv = &state.jacobian * v;
     assert!((&jv - &state.xdot).norm() <= 1e-12 * (1.0 + jv.norm()));
@@ -134,7 +135,7 @@ fn relative_tasks_do_not_see_where_the_base_is() {
                 );
                 let mut data = Data::new(&model);
                 let mut state = TaskState::new(&model, task);
-                update_dynamics(&model, &mut data, q.as_slice(), v.as_slice());
+                compute_all_terms(&model, &mut data, q.as_slice(), v.as_slice());
                 task.update_kinematics(&model, &data, q.as_slice(), v.as_slice(), &mut state);
                 let linear = state.jacobian.columns(0, 3).amax();
                 assert!(

@@ -457,7 +457,7 @@ fn median_cycle(robot: &Robot, cycles: usize, com_shift: Vector3<f64>) -> (f64, 
     (times[cycles / 2], *c.status())
 }
 
-/// Median time of the multibody pass alone (`update_dynamics`), for scale.
+/// Median time of the multibody pass alone (`compute_all_terms`), for scale.
 fn median_dynamics_pass(robot: &Robot, cycles: usize) -> f64 {
     let model = &robot.model;
     let mut data = Data::new(model);
@@ -465,7 +465,12 @@ fn median_dynamics_pass(robot: &Robot, cycles: usize) -> f64 {
     let mut times: Vec<f64> = (0..cycles)
         .map(|_| {
             let start = Instant::now();
-            saffron_tasks::update_dynamics(model, &mut data, robot.q.as_slice(), v.as_slice());
+            saffron_multibody::compute_all_terms(
+                model,
+                &mut data,
+                robot.q.as_slice(),
+                v.as_slice(),
+            );
             start.elapsed().as_secs_f64() * 1e6
         })
         .collect();

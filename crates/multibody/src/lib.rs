@@ -24,6 +24,7 @@
 //! [`state::check_configuration`], [`state::check_tangent`], [`Data::check_shape`].
 
 pub mod aba;
+pub mod all_terms;
 pub mod centroidal;
 mod check;
 pub mod cholesky;
@@ -44,6 +45,7 @@ pub mod state;
 pub mod urdf;
 
 pub use aba::aba;
+pub use all_terms::compute_all_terms;
 pub use centroidal::centroidal_momentum_matrix;
 pub use com::{center_of_mass, com_bias_acceleration, com_jacobian};
 pub use crba::crba;

@@ -7,7 +7,7 @@ use saffron_multibody::{self as mb, Data, Model, Pass};
 
 impl Task {
     /// Task coordinate, Jacobian, velocity and bias from a `data` prepared by
-    /// [`crate::update_dynamics`] at `(q, v)`.
+    /// [`saffron_multibody::compute_all_terms`] at `(q, v)`.
     pub fn update_kinematics(
         &self,
         model: &Model,
@@ -24,7 +24,7 @@ impl Task {
             ]
             .into_iter()
             .all(|pass| data.holds(pass)),
-            "Task::update_kinematics: data is not prepared by update_dynamics for this state"
+            "Task::update_kinematics: data is not prepared by compute_all_terms for this state"
         );
         state.x.as_mut_slice().fill(0.0);
         state.bias.as_mut_slice().fill(0.0);

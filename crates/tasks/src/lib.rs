@@ -8,13 +8,11 @@
 //!
 //! [`Model`]: saffron_multibody::Model
 
-pub mod dynamics;
 pub mod kinematics;
 pub mod mptc;
 pub mod state;
 pub mod task;
 
-pub use dynamics::update_dynamics;
 pub use mptc::{TaskGains, TaskReference};
 pub use state::TaskState;
 pub use task::{Task, TaskError, TaskKind};

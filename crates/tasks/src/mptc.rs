@@ -95,7 +95,7 @@ pub fn invert_spd_in_place(a: &mut DMatrix<f64>) -> bool {
 
 /// Task inertia `Λ = (J M⁻¹ Jᵀ)⁻¹`, dynamically consistent pseudo-inverse `T = Λ J M⁻¹`
 /// (eq. 15), gravity task force `T τ_g` and nonlinear task force `T h − Λ J̇ v`, from the
-/// task's Jacobian and a `data` prepared by [`crate::update_dynamics`].
+/// task's Jacobian and a `data` prepared by [`saffron_multibody::compute_all_terms`].
 ///
 /// Written with contiguous column loops rather than nalgebra products: the products of dynamic
 /// matrices this size allocate a packing buffer (matrixmultiply), which a control cycle must

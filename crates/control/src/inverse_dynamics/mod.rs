@@ -34,7 +34,7 @@
 //! problem in `τ` alone under box limits, cones and CoP rows, the [`saffron_qp::Allocator`]'s
 //! form: its closed-form optimum (one `na × na` Cholesky) is returned when it satisfies every
 //! inequality — then it is exactly the QP's optimum — and clarabel solves the reduced problem
-//! otherwise. `M⁻¹` is applied through the sparse `U D Uᵀ` factors of `update_dynamics`.
+//! otherwise. `M⁻¹` is applied through the sparse `U D Uᵀ` factors of `compute_all_terms`.
 //!
 //! # Conventions
 //! Wrenches are world-aligned at each foot frame's origin, `[force; moment]` (the frame
@@ -60,10 +60,11 @@ use crate::whole_body::{actuated_joint_names, trunk_frame, WholeBodyConfig};
 use elimination::ContactBlock;
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3, Vector6};
 use rows::Layout;
+use saffron_multibody::compute_all_terms;
 use saffron_multibody::spatial::Se3;
 use saffron_multibody::{Data, Model};
 use saffron_qp::{Allocator, QpData, QpSettings, QpShape, QpStats, QpStatus};
-use saffron_tasks::{update_dynamics, Task, TaskError, TaskState};
+use saffron_tasks::{Task, TaskError, TaskState};
 
 /// How far below its place on the floor a foot that lost contact while another stands is
 /// sent, m ([`InverseDynamicsController::reanchor`]).
@@ -313,7 +314,7 @@ impl InverseDynamicsController {
         v: &[f64],
     ) -> Result<&DVector<f64>, ControlError> {
         self.check_state(model, data, q, v)?;
-        update_dynamics(model, data, q, v);
+        compute_all_terms(model, data, q, v);
         self.place_lost_feet(data);
         self.update_tasks(model, data, q, v);
         self.eliminate_equalities(model, data)?;

@@ -29,12 +29,13 @@ use crate::contact_wrench::LINEAR_ROWS;
 use crate::saturation::{add_saturated, serial_chains, Saturation};
 use allocation_rows::{contact_frame_count, same_support_runs};
 use nalgebra::{DMatrix, DVector};
+use saffron_multibody::compute_all_terms;
 use saffron_multibody::{Data, JointKind, Model};
 use saffron_qp::{Allocator, QpData, QpSettings, QpShape, QpStatus};
 use saffron_tasks::mptc::{
     desired_task_force, feedback_task_force, feedforward_task_force, lyapunov, update_task_dynamics,
 };
-use saffron_tasks::{update_dynamics, Task, TaskGains, TaskReference, TaskState};
+use saffron_tasks::{Task, TaskGains, TaskReference, TaskState};
 use std::time::Instant;
 
 /// How contact wrenches enter the estimated task forces.
@@ -46,7 +47,7 @@ pub enum Allocation {
     PseudoControl,
 }
 
-/// Wall-clock time of the last cycle's phases, ns: the multibody pass ([`update_dynamics`]),
+/// Wall-clock time of the last cycle's phases, ns: the multibody pass ([`compute_all_terms`]),
 /// the tasks and contacts (kinematics, task inertia, desired forces, allocation rows, feedback)
 /// and the allocation QP.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -411,7 +412,7 @@ impl TaskForceController {
         // Passive feedback: the allocation sees the robot at rest (gravity only).
         let dynamics_velocity = if passive { &self.zero_velocity[..] } else { v };
         let start = Instant::now();
-        update_dynamics(model, data, q, dynamics_velocity);
+        compute_all_terms(model, data, q, dynamics_velocity);
         let dynamics_done = Instant::now();
         for (contact, state) in self.contacts.iter().zip(&mut self.contact_states) {
             contact.update_kinematics(model, data, q, v, state);

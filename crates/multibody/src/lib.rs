@@ -11,13 +11,13 @@
 //!   bias accelerations `J̇ v` in the same convention (classical acceleration).
 //! - Centroidal momentum matrix 6×nv about the CoM, world axes, linear rows first.
 //!
-//! An immutable [`Model`] comes from [`load_urdf`]; a [`Data`] holds every buffer; the
+//! A [`Model`] comes from [`load_urdf`]; a [`Data`] holds every buffer; the
 //! algorithms take `(&Model, &mut Data, …)` and allocate nothing.
 //!
 //! # Sizes
 //! Every algorithm checks its arguments' sizes on entry, as nalgebra checks dimensions:
 //! configurations have `model.nq()` entries, velocities, accelerations and torques `model.nv()`,
-//! frame ids are below `model.frames.len()`, and the `Data` was built by [`Data::new`] for a
+//! frame ids are below `model.frames().len()`, and the `Data` was built by [`Data::new`] for a
 //! model of these sizes. A mismatch panics with a message naming the algorithm, the argument
 //! and both sizes (each function's `# Panics`). The checks are a few comparisons and allocate
 //! nothing. Input that comes from users can be checked without panicking first:

@@ -48,6 +48,10 @@ pub struct RobustnessArgs {
     /// Random initial perturbations per drop height and controller.
     #[arg(long, default_value_t = 20)]
     trials: usize,
+    /// Run only the trials from this index on (`--trials 100 --first-trial 20` adds trials
+    /// 20–99 to a 20-trial run: trial i is the same in every run of a seed).
+    #[arg(long, default_value_t = 0)]
+    first_trial: usize,
     /// Seed of the perturbations.
     #[arg(long, default_value_t = 2026)]
     seed: u64,
@@ -70,6 +74,18 @@ pub struct RobustnessArgs {
     /// (`CONTROLLER_drop-D_trial-I.html`).
     #[arg(long)]
     replay_dir: Option<PathBuf>,
+}
+
+impl RobustnessArgs {
+    /// The trials each cell runs: `first_trial .. trials`.
+    fn cell_trials(&self) -> std::ops::Range<usize> {
+        self.first_trial..self.trials
+    }
+
+    /// How many trials each cell runs.
+    fn per_cell(&self) -> usize {
+        self.cell_trials().len()
+    }
 }
 
 /// Wilson score interval (95 %) of `k` successes in `n` trials.
@@ -121,6 +137,12 @@ fn plan(args: &RobustnessArgs) -> Result<Plan, String> {
             args.trials
         ));
     }
+    if args.first_trial >= args.trials {
+        return Err(format!(
+            "--first-trial {}: below --trials {}",
+            args.first_trial, args.trials
+        ));
+    }
     if args.drops.is_empty() {
         return Err("--drops must not be empty".into());
     }
@@ -144,7 +166,7 @@ fn plan(args: &RobustnessArgs) -> Result<Plan, String> {
         .drops
         .len()
         .checked_mul(controllers.len())
-        .and_then(|n| n.checked_mul(args.trials));
+        .and_then(|n| n.checked_mul(args.per_cell()));
     if runs.is_none_or(|n| n > MAX_RUNS || n == 0) {
         return Err(format!(
             "--drops × --controllers × --trials: at most {MAX_RUNS} runs, at least one"
@@ -196,7 +218,7 @@ pub fn run(args: &RobustnessArgs, interrupt: &Interrupt) -> Result<String, CliEr
     let trials: Vec<Trial> = (0..args.drops.len())
         .flat_map(|drop| {
             (0..plan.controllers.len()).flat_map(move |controller| {
-                (0..args.trials).map(move |index| Trial {
+                args.cell_trials().map(move |index| Trial {
                     drop,
                     controller,
                     index,
@@ -271,11 +293,11 @@ fn json(plan: &Plan, args: &RobustnessArgs, table: &Table) -> String {
         let mut cells = serde_json::Map::new();
         for (d, &drop) in args.drops.iter().enumerate() {
             let stood = table.get(&(d, c)).copied().unwrap_or(0);
-            let (lo, hi) = wilson(stood, args.trials);
+            let (lo, hi) = wilson(stood, args.per_cell());
             let round = |x: f64| (x * 1e4).round() / 1e4;
             cells.insert(
                 drop_key(drop),
-                serde_json::json!({"stood": stood, "trials": args.trials, "ci95": [round(lo), round(hi)]}),
+                serde_json::json!({"stood": stood, "trials": args.per_cell(), "ci95": [round(lo), round(hi)]}),
             );
         }
         controllers.insert(kind.name().into(), cells.into());
@@ -285,6 +307,7 @@ fn json(plan: &Plan, args: &RobustnessArgs, table: &Table) -> String {
         "criterion": CRITERION,
         "seed": args.seed,
         "push": args.push,
+        "first_trial": args.first_trial,
         "controllers": controllers,
     })
     .to_string()
@@ -292,8 +315,15 @@ fn json(plan: &Plan, args: &RobustnessArgs, table: &Table) -> String {
 
 fn markdown(plan: &Plan, args: &RobustnessArgs, table: &Table) -> String {
     let mut text = format!(
-        "{}: stands again after the ground breaks at {} s, of {} perturbed trials per cell (Wilson 95 % interval)\ncriterion: {CRITERION}\n\n| drop [m] |",
-        plan.name, plan.breaks_at, args.trials
+        "{}: stands again after the ground breaks at {} s, of {} perturbed trials per cell{} (Wilson 95 % interval)\ncriterion: {CRITERION}\n\n| drop [m] |",
+        plan.name,
+        plan.breaks_at,
+        args.per_cell(),
+        if args.first_trial > 0 {
+            format!(" (trials {}–{})", args.first_trial, args.trials - 1)
+        } else {
+            String::new()
+        }
     );
     for kind in &plan.controllers {
         let _ = write!(text, " {} |", kind.name());
@@ -305,11 +335,11 @@ fn markdown(plan: &Plan, args: &RobustnessArgs, table: &Table) -> String {
         let _ = write!(text, "| {drop} |");
         for c in 0..plan.controllers.len() {
             let stood = table.get(&(d, c)).copied().unwrap_or(0);
-            let (lo, hi) = wilson(stood, args.trials);
+            let (lo, hi) = wilson(stood, args.per_cell());
             let _ = write!(
                 text,
                 " {stood}/{} ({:.0}–{:.0} %) |",
-                args.trials,
+                args.per_cell(),
                 100.0 * lo,
                 100.0 * hi
             );
@@ -510,8 +540,8 @@ fn plot(path: &Path, plan: &Plan, args: &RobustnessArgs, table: &Table) -> Resul
             .enumerate()
             .map(|(d, &drop)| {
                 let stood = table.get(&(d, c)).copied().unwrap_or(0);
-                let (lo, hi) = wilson(stood, args.trials);
-                let share = stood as f64 / args.trials as f64;
+                let (lo, hi) = wilson(stood, args.per_cell());
+                let share = stood as f64 / args.per_cell() as f64;
                 (drop, 100.0 * share, 100.0 * lo, 100.0 * hi)
             })
             .collect();

@@ -496,6 +496,42 @@ fn robustness_prints_json_with_wilson_intervals() {
     assert_eq!(ci[1].as_f64(), Some(expected[1]), "{value}");
 }
 
+/// The CSV rows (without the header) of `saffron robustness` on the biped with `extra`.
+fn robustness_rows(name: &str, extra: &[&str]) -> Vec<String> {
+    let csv = out_dir(name).join("trials.csv");
+    let mut args = vec![
+        "robustness".to_string(),
+        repo("scenarios/biped_fall.toml"),
+        "--drops=0.2".into(),
+        "--controllers=joint-impedance".into(),
+        "--duration=2.2".into(),
+        format!("--csv={}", csv.display()),
+    ];
+    args.extend(extra.iter().map(|a| a.to_string()));
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    let out = saffron(&args);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(&csv).unwrap();
+    text.lines().skip(1).map(String::from).collect()
+}
+
+#[test]
+fn a_later_run_of_the_same_seed_adds_trials_equal_to_a_longer_run() {
+    let all = robustness_rows("robustness_all_trials", &["--trials=3"]);
+    let later = robustness_rows(
+        "robustness_later_trials",
+        &["--trials=3", "--first-trial=1"],
+    );
+    assert_eq!(all.len(), 3, "{all:?}");
+    assert!(later[0].starts_with("0.2,1,joint-impedance,"), "{later:?}");
+    assert_eq!(later, all[1..], "trials 1 and 2 are the same in both runs");
+}
+
 #[test]
 fn robustness_refuses_unknown_controllers_and_unbounded_work() {
     let path = repo("scenarios/biped_fall.toml");
@@ -503,6 +539,7 @@ fn robustness_refuses_unknown_controllers_and_unbounded_work() {
         (vec!["--controllers", "tsid"], "--controllers"),
         (vec!["--trials", "0"], "--trials"),
         (vec!["--trials", "1000000"], "--trials"),
+        (vec!["--trials", "2", "--first-trial", "2"], "--first-trial"),
         (vec!["--push=-1"], "--push"),
         (vec!["--drops=-0.1"], "--drops"),
     ] {

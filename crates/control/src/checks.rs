@@ -3,7 +3,7 @@
 //! controller was built for, the control period and the gains. A passing check allocates
 //! nothing (messages are built only for an error).
 
-use crate::task_force::ControlError;
+use crate::error::ControlError;
 use saffron_multibody::{Data, Model};
 use saffron_tasks::{Task, TaskGains, TaskReference};
 

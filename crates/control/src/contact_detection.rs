@@ -9,7 +9,7 @@
 //! forces above it. Times are compared with a slack of [`TIME_SLACK`] so that sample times
 //! written as `k · dt` switch on the sample the delay names.
 
-use crate::task_force::ControlError;
+use crate::error::ControlError;
 
 /// Default confirmation delay, s.
 pub const DEFAULT_DELAY: f64 = 0.01;

@@ -18,9 +18,19 @@
 //! Each row is a fixed combination of the six local wrench components, written here once
 //! for every allocation that constrains sole wrenches.
 
-use crate::task_force::ContactConstraints;
 use nalgebra::Matrix3;
 use saffron_qp::QpData;
+
+/// A flat rectangular sole on the ground: friction `μ` and the rectangle `|x| ≤ half_length`,
+/// `|y| ≤ half_width` centred on the contact frame. The wrenches it can take (an exact
+/// Coulomb cone, the centre of pressure inside the sole, the yaw moment its corners can
+/// hold) are written as QP rows by this module.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContactConstraints {
+    pub friction: f64,
+    pub half_length: f64,
+    pub half_width: f64,
+}
 
 /// Linear rows per contact: four for the centre of pressure, eight for the yaw moment.
 pub const LINEAR_ROWS: usize = 12;

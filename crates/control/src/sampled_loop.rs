@@ -19,7 +19,7 @@
 //! corrects). [`STABILITY_TOLERANCE`] absorbs what the finite differences make of them.
 
 use crate::checks::check_period;
-use crate::task_force::ControlError;
+use crate::error::ControlError;
 use nalgebra::{DMatrix, DVector, Matrix6xX, Quaternion, UnitQuaternion, Vector3};
 use saffron_multibody::spatial::log3;
 use saffron_multibody::{self as mb, Data, JointKind, Model};

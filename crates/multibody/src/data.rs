@@ -1,12 +1,9 @@
 //! Every buffer the algorithms write, allocated once per model (Pinocchio's `Data`).
 
-use crate::error::ShapeMismatch;
+use crate::error::{ShapeMismatch, FRAMES};
 use crate::model::Model;
 use crate::spatial::{Force, Motion, OriginInertia, Se3};
 use nalgebra::{DMatrix, DVector, Matrix3xX, Matrix6, Matrix6xX, Vector3, Vector6};
-
-/// The name [`ShapeMismatch::what`] gives the number of frames.
-pub(crate) const FRAMES: &str = "frames.len()";
 
 /// A result that a [`Data`] holds once one of the algorithms' passes has computed it, for the
 /// configuration of that pass ([`Data::holds`]). A pass that places the bodies for another

@@ -142,6 +142,9 @@ pub enum StateError {
     },
 }
 
+/// The name [`ShapeMismatch::what`] gives the number of frames.
+pub(crate) const FRAMES: &str = "frames.len()";
+
 /// A [`crate::Data`] used with a model of other sizes than the one it was built for (another
 /// model, or the same one after [`crate::Model::add_frame`]).
 #[derive(Clone, Copy, Debug, Error, PartialEq, Eq)]
@@ -162,7 +165,7 @@ impl fmt::Display for ShapeMismatch {
             "data was built for a model with {what} = {data}, this model has {what} = {model} \
              (build it with Data::new(&model)"
         )?;
-        if *what == crate::data::FRAMES {
+        if *what == FRAMES {
             write!(f, " after the last add_frame")?;
         }
         write!(f, ")")

@@ -14,6 +14,7 @@
 //! - SI units, `f64`, z up, gravity `−g ẑ` with `g = 9.81` by default.
 //! - The simulators are `saffron-sim`'s; this crate adds the controllers and the files.
 
+pub mod file;
 pub mod loop_controller;
 pub mod robustness;
 pub mod run_error;

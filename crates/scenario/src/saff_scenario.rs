@@ -27,7 +27,7 @@
 //! friction = 0.8            # rapier only (default 0.8)
 //! ```
 
-use crate::scenario::{
+use crate::file::{
     check_steps, expect_kind, finite, positive, rapier_substeps, read, toml_error, urdf_path,
     ScenarioError, ScenarioKind,
 };

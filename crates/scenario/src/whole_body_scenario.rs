@@ -47,11 +47,11 @@
 //! joint_offsets = { left_knee = 0.05 }   # rad, added to the posture
 //! ```
 
-use crate::loop_controller::ControllerKind;
-use crate::scenario::{
+use crate::file::{
     check_steps, expect_kind, positive, rapier_substeps, read, toml_error, urdf_path,
     ScenarioError, ScenarioKind,
 };
+use crate::loop_controller::ControllerKind;
 use saffron_control::whole_body::{SamplingDesign, WholeBodyConfig, WholeBodyGains};
 use saffron_control::{ContactConstraints, Feedback, Saturation};
 use serde::de::IgnoredAny;

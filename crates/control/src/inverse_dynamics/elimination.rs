@@ -4,7 +4,7 @@
 use super::anchoring::pose_error;
 use super::products::{gemm, product};
 use super::InverseDynamicsController;
-use crate::task_force::ControlError;
+use crate::error::ControlError;
 use nalgebra::{DMatrix, DVector};
 use saffron_multibody::{cholesky, Data, Model};
 use saffron_tasks::mptc::invert_spd_in_place;

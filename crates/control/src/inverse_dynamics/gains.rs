@@ -2,7 +2,7 @@
 //! RCF controller's stance CoM dynamics.
 
 use crate::checks::check_gain;
-use crate::task_force::ControlError;
+use crate::error::ControlError;
 use crate::whole_body::WholeBodyGains;
 
 /// Gains (acceleration units: `K_p` in 1/s², `K_d` in 1/s) and weights of the QP.

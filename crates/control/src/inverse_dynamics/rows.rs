@@ -3,7 +3,7 @@
 use super::anchoring::pose_error;
 use super::products::gemm;
 use super::InverseDynamicsController;
-use crate::task_force::ContactConstraints;
+use crate::contact_wrench::ContactConstraints;
 use nalgebra::{DMatrix, DVector};
 use saffron_multibody::spatial::log3;
 use saffron_multibody::Data;

@@ -21,6 +21,7 @@
 
 mod allocation_rows;
 
+pub use crate::contact_wrench::ContactConstraints;
 pub use crate::error::ControlError;
 
 use crate::checks::{check_finite_inputs, check_sizes, check_task_gains};
@@ -186,17 +187,6 @@ impl AllocationSettings {
             saturation: Saturation::PerJoint,
         }
     }
-}
-
-/// A flat rectangular sole on the ground: friction `μ` and the rectangle `|x| ≤ half_length`,
-/// `|y| ≤ half_width` centred on the contact frame. The wrenches it can take (an exact
-/// Coulomb cone, the centre of pressure inside the sole, the yaw moment its corners can
-/// hold) are written as QP rows by [`crate::contact_wrench`].
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ContactConstraints {
-    pub friction: f64,
-    pub half_length: f64,
-    pub half_width: f64,
 }
 
 /// The torque limits of the actuated DoFs from the URDF efforts.

@@ -13,6 +13,20 @@ pub(super) struct Rate {
     pub(super) dv_foot: f64,
 }
 
+impl SaffState {
+    /// This state moved along `rate` for a time `h`, stamped with time `t`.
+    fn advanced(&self, rate: &Rate, h: f64, t: f64) -> Self {
+        Self {
+            t,
+            z_trunk: self.z_trunk + h * rate.dz_trunk,
+            z_foot: self.z_foot + h * rate.dz_foot,
+            vz_trunk: self.vz_trunk + h * rate.dv_trunk,
+            vz_foot: self.vz_foot + h * rate.dv_foot,
+            contact: self.contact,
+        }
+    }
+}
+
 impl Rate {
     /// The rate at `s` under joint force `tau`. In contact `ż2 = 0` and `z̈2 = 0`: RK4 on this is
     /// RK4 on the trunk's 1-DoF ODE with the foot fixed.

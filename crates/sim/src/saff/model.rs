@@ -1,7 +1,6 @@
 //! The SAFF model's parameters, ground, state and equations of motion (eq. 5 and the
 //! contact force of eq. 12).
 
-use super::integration::Rate;
 use super::SimError;
 
 /// Masses and gravity of the SAFF model (paper Fig. 1).
@@ -164,18 +163,6 @@ impl SaffState {
         ]
         .into_iter()
         .find(|(_, x)| !x.is_finite())
-    }
-
-    /// This state moved along `rate` for a time `h`, stamped with time `t`.
-    pub(super) fn advanced(&self, rate: &Rate, h: f64, t: f64) -> Self {
-        Self {
-            t,
-            z_trunk: self.z_trunk + h * rate.dz_trunk,
-            z_foot: self.z_foot + h * rate.dz_foot,
-            vz_trunk: self.vz_trunk + h * rate.dv_trunk,
-            vz_foot: self.vz_foot + h * rate.dv_foot,
-            contact: self.contact,
-        }
     }
 }
 

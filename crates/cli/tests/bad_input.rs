@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 mod common;
 
-use common::{repo, saffron};
+use common::{assert_succeeded, repo, saffron};
 
 /// Writes `text` to a fresh file under the target directory.
 fn urdf_file(name: &str, text: &str) -> PathBuf {
@@ -103,12 +103,7 @@ fn namespaced_attributes_are_ignored() {
     let text = r#"<robot name="r" xmlns:xmlns="http://x"><link name="a"/></robot>"#;
     let path = urdf_file("xmlns_prefix", text);
     let out = saffron(&["inspect", path.to_str().unwrap(), "--json"]);
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_succeeded(&out);
     assert!(out.stderr.is_empty());
 }
 

@@ -7,7 +7,7 @@ use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 mod common;
 
-use common::{repo, saffron};
+use common::{assert_succeeded, repo, saffron};
 
 fn out_dir(name: &str) -> PathBuf {
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
@@ -341,12 +341,7 @@ fn the_first_row_reports_the_feet_that_start_on_the_ground() {
         "--csv",
         csv.to_str().unwrap(),
     ]);
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_succeeded(&out);
     let text = std::fs::read_to_string(&csv).unwrap();
     let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
     let column = header.iter().position(|c| *c == "feet_in_contact").unwrap();

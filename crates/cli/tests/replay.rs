@@ -7,7 +7,7 @@ use saffron_replay::{replay_html, Geometry, Recording};
 use std::path::{Path, PathBuf};
 mod common;
 
-use common::{repo, saffron};
+use common::{assert_succeeded, repo, saffron};
 
 fn out_dir(name: &str) -> PathBuf {
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
@@ -19,12 +19,7 @@ fn out_dir(name: &str) -> PathBuf {
 }
 
 fn ok(out: &std::process::Output) -> String {
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_succeeded(out);
     String::from_utf8_lossy(&out.stdout).to_string()
 }
 

@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 mod common;
 
-use common::{repo, saffron};
+use common::{assert_succeeded, repo, saffron};
 
 fn out_dir(name: &str) -> PathBuf {
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
@@ -47,12 +47,7 @@ fn run_shipped(name: &str, scenario: &str) -> (String, String, String) {
         "--plot",
         svg.to_str().unwrap(),
     ]);
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_succeeded(&out);
     (
         String::from_utf8_lossy(&out.stdout).to_string(),
         std::fs::read_to_string(&csv).unwrap(),
@@ -433,12 +428,7 @@ fn robustness_benchmark_prints_the_table_and_writes_csv_and_plot() {
         svg.to_str().unwrap(),
     ]);
     let stdout = String::from_utf8_lossy(&out.stdout);
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_succeeded(&out);
     assert!(
         stdout.contains("| drop [m] | rcf | absolute-com |"),
         "{stdout}"
@@ -510,12 +500,7 @@ fn robustness_rows(name: &str, extra: &[&str]) -> Vec<String> {
     args.extend(extra.iter().map(|a| a.to_string()));
     let args: Vec<&str> = args.iter().map(String::as_str).collect();
     let out = saffron(&args);
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_succeeded(&out);
     let text = std::fs::read_to_string(&csv).unwrap();
     text.lines().skip(1).map(String::from).collect()
 }
@@ -577,12 +562,7 @@ fn bench_json(name: &str) -> serde_json::Value {
         "--rounds",
         "1",
     ]);
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_succeeded(&out);
     serde_json::from_slice(&out.stdout).unwrap()
 }
 

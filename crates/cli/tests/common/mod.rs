@@ -12,6 +12,16 @@ pub fn saffron(args: &[&str]) -> Output {
         .expect("run saffron")
 }
 
+/// Asserts that a run of `saffron` exited with 0, showing its stderr otherwise.
+pub fn assert_succeeded(out: &Output) {
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
 /// A path of the repository, from the CLI crate.
 pub fn repo(relative: &str) -> String {
     Path::new(env!("CARGO_MANIFEST_DIR"))

@@ -139,7 +139,7 @@ fn plan(args: &RobustnessArgs) -> Result<Plan, String> {
     }
     if args.first_trial >= args.trials {
         return Err(format!(
-            "--first-trial {}: below --trials {}",
+            "--first-trial {}: must be below --trials {}",
             args.first_trial, args.trials
         ));
     }

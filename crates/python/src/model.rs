@@ -277,7 +277,7 @@ impl PyModel {
             self.model.name,
             self.model.nq(),
             self.model.nv(),
-            self.model.joints().len(),
+            self.model.njoints(),
             self.model.frames().len()
         )
     }

@@ -65,6 +65,20 @@ impl TaskState {
     }
 }
 
+impl TaskState {
+    /// `out ← Jᵀ f` for a task force `f`, each entry `Σ_r J_rc f_r` summed in row order over
+    /// the rows whose support holds DoF `c` (the other terms are products with zeros of `J`):
+    /// for a posture one term per DoF instead of a dense `nv × dim` product.
+    pub fn jacobian_tr_mul(&self, f: &DVector<f64>, out: &mut DVector<f64>) {
+        out.fill(0.0);
+        for (r, support) in self.supports.iter().enumerate() {
+            for &c in support {
+                out[c] += self.jacobian[(r, c)] * f[r];
+            }
+        }
+    }
+}
+
 /// Whether `task` is a posture over all joints of a free-flyer robot, row r on DoF 6 + r.
 fn is_full_posture(model: &Model, task: &Task) -> bool {
     let TaskKind::JointPosture { joints } = &task.kind else {

@@ -427,7 +427,7 @@ impl TaskForceController {
                 let feedback = &mut self.feedback_k[index];
                 feedback_task_force(state, gains, &references[index], feedback);
                 if !self.consistent.applies_to(index) {
-                    state.jacobian.tr_mul_to(feedback, &mut self.generalized);
+                    state.jacobian_tr_mul(feedback, &mut self.generalized);
                     for (i, &dof) in self.actuated.iter().enumerate() {
                         self.feedback_torque[i] += self.generalized[dof];
                     }

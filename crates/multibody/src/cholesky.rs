@@ -10,9 +10,10 @@
 use crate::check;
 use crate::data::{Data, Pass};
 use crate::model::Model;
+use multiversion::multiversion;
 
 /// Inner product with four independent partial sums, so the compiler can vectorize it.
-#[inline]
+#[inline(always)]
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     let (a4, b4) = (a.chunks_exact(4), b.chunks_exact(4));
     let tail: f64 = a4
@@ -39,6 +40,7 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 /// # Panics
 /// If `data` was not built for a model of `model`'s sizes ([`Data::new`]).
 #[track_caller]
+#[multiversion(targets("x86_64+avx2"))]
 pub fn decompose(model: &Model, data: &mut Data) {
     check::data("decompose", model, data);
     check::holds("decompose", data, Pass::MassMatrix);
@@ -72,6 +74,7 @@ pub fn decompose(model: &Model, data: &mut Data) {
 /// If `x` does not have `model.nv()` entries or `data` was not built for a model of `model`'s
 /// sizes ([`Data::new`]).
 #[track_caller]
+#[multiversion(targets("x86_64+avx2"))]
 pub fn solve_in_place(model: &Model, data: &Data, x: &mut [f64]) {
     check::data("solve_in_place", model, data);
     check::tangent("solve_in_place", "x", model, x);
@@ -91,6 +94,7 @@ pub fn solve_in_place(model: &Model, data: &Data, x: &mut [f64]) {
 /// If `x` does not have `model.nv()` entries, `data` was not built for a model of `model`'s
 /// sizes ([`Data::new`]), or `support` holds a DoF `≥ model.nv`.
 #[track_caller]
+#[multiversion(targets("x86_64+avx2"))]
 pub fn solve_in_place_on(model: &Model, data: &Data, x: &mut [f64], support: &[usize]) {
     check::data("solve_in_place_on", model, data);
     check::tangent("solve_in_place_on", "x", model, x);
@@ -105,6 +109,7 @@ pub fn solve_in_place_on(model: &Model, data: &Data, x: &mut [f64], support: &[u
 
 /// `U y = b` in place, row `k` for each `k` of `rows` (descending: every descendant of `k`
 /// already final).
+#[inline(always)]
 fn forward_substitution(
     model: &Model,
     data: &Data,
@@ -120,6 +125,7 @@ fn forward_substitution(
 }
 
 /// `z = D⁻¹ y`, then `Uᵀ x = z`, in place.
+#[inline(always)]
 fn diagonal_and_back_substitution(model: &Model, data: &Data, x: &mut [f64]) {
     let n = model.nv;
     let u = data.ltdl.as_slice();

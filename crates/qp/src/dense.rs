@@ -1,10 +1,12 @@
 //! Allocation-free dense kernels on column-major nalgebra buffers.
 
+use multiversion::multiversion;
 use nalgebra::{DMatrix, DVector};
 
 /// Square-root weighting: `sb ← W^½ b` and `s ← W^½ A` (m × n), or its transpose
 /// `s ← (W^½ A)ᵀ` (n × m) if `transposed`, so that ½‖Au − b‖²_W = ½‖S u − sb‖².
 /// Buffers must have their final sizes.
+#[multiversion(targets("x86_64+avx2"))]
 pub(crate) fn sqrt_weighted(
     a: &DMatrix<f64>,
     b: &DVector<f64>,
@@ -42,6 +44,7 @@ pub(crate) fn sqrt_weighted(
 
 /// Gram matrix of the columns: `gram ← XᵀX + εI` (full symmetric), one contiguous dot
 /// product per entry of the upper triangle.
+#[multiversion(targets("x86_64+avx2"))]
 pub(crate) fn column_gram(x: &DMatrix<f64>, regularization: f64, gram: &mut DMatrix<f64>) {
     let (rows, cols) = x.shape();
     let x = x.as_slice();
@@ -70,6 +73,7 @@ pub(crate) fn column_gram(x: &DMatrix<f64>, regularization: f64, gram: &mut DMat
 
 /// Gram matrix of the rows: `gram ← XXᵀ + εI` (full symmetric), accumulated as Σ_k x_k x_kᵀ
 /// over the columns x_k of X (contiguous rank-one updates of the lower triangle, mirrored).
+#[multiversion(targets("x86_64+avx2"))]
 pub(crate) fn row_gram(x: &DMatrix<f64>, regularization: f64, gram: &mut DMatrix<f64>) {
     let rows = x.nrows();
     gram.fill(0.0);
@@ -96,6 +100,7 @@ pub(crate) fn row_gram(x: &DMatrix<f64>, regularization: f64, gram: &mut DMatrix
 }
 
 /// y ← Mᵀ x for a column-major matrix (one contiguous dot product per column).
+#[multiversion(targets("x86_64+avx2"))]
 pub(crate) fn mat_tr_vec(mat: &DMatrix<f64>, x: &DVector<f64>, y: &mut DVector<f64>) {
     let rows = mat.nrows();
     if rows == 0 {
@@ -108,7 +113,7 @@ pub(crate) fn mat_tr_vec(mat: &DMatrix<f64>, x: &DVector<f64>, y: &mut DVector<f
 }
 
 /// Σ_k x_k y_k over two slices of equal length (four accumulators, so that it vectorizes).
-#[inline]
+#[inline(always)]
 pub(crate) fn dot(x: &[f64], y: &[f64]) -> f64 {
     let mut acc = [0.0f64; 4];
     let (xc, yc) = (x.chunks_exact(4), y.chunks_exact(4));
@@ -127,7 +132,7 @@ pub(crate) fn dot(x: &[f64], y: &[f64]) -> f64 {
 
 /// `[dot(y_0, x), …, dot(y_3, x)]`, each summed exactly as [`dot`] sums it, the four
 /// interleaved so that their additions do not wait on each other.
-#[inline]
+#[inline(always)]
 fn dots4(x: &[f64], y: [&[f64]; 4]) -> [f64; 4] {
     let n = x.len();
     let [y0, y1, y2, y3] = y.map(|y| &y[..n]);
@@ -159,6 +164,7 @@ fn dots4(x: &[f64], y: [&[f64]; 4]) -> [f64; 4] {
 }
 
 /// y ← M x for a column-major matrix (column axpys, contiguous access).
+#[multiversion(targets("x86_64+avx2"))]
 pub(crate) fn mat_vec(mat: &DMatrix<f64>, x: &[f64], y: &mut [f64]) {
     let rows = mat.nrows();
     y.fill(0.0);
@@ -179,6 +185,7 @@ pub(crate) fn mat_vec(mat: &DMatrix<f64>, x: &[f64], y: &mut [f64]) {
 ///
 /// Column k is `H_ik − Σ_(j<k) L_ij L_kj` for i ≥ k, the terms subtracted in order of j (four
 /// columns of L per pass over column k), then scaled by its pivot `√d`.
+#[multiversion(targets("x86_64+avx2"))]
 pub(crate) fn cholesky_in_place(l: &mut DMatrix<f64>) -> bool {
     let n = l.nrows();
     let l = l.as_mut_slice();
@@ -223,6 +230,7 @@ pub(crate) fn cholesky_in_place(l: &mut DMatrix<f64>) -> bool {
 
 /// Solves L Lᵀ x = x in place, with L the lower triangle of `l` from [`cholesky_in_place`]:
 /// forward substitution L y = x, then backward substitution Lᵀ x = y.
+#[multiversion(targets("x86_64+avx2"))]
 pub(crate) fn cholesky_solve_in_place(l: &DMatrix<f64>, x: &mut DVector<f64>) {
     let n = l.nrows();
     let l = l.as_slice();

@@ -10,6 +10,7 @@
 
 use crate::state::TaskState;
 use crate::task::TaskError;
+use multiversion::multiversion;
 use nalgebra::{DMatrix, DVector};
 use saffron_multibody::{cholesky, Data, Model};
 
@@ -59,6 +60,7 @@ impl TaskReference {
 
 /// Inverts a small symmetric positive definite matrix in place (Gauss–Jordan without pivoting,
 /// which SPD matrices do not need). Returns false when a pivot is not positive.
+#[inline(always)]
 pub fn invert_spd_in_place(a: &mut DMatrix<f64>) -> bool {
     let n = a.nrows();
     let m = a.as_mut_slice(); // column-major: (i, j) at j * n + i
@@ -100,6 +102,7 @@ pub fn invert_spd_in_place(a: &mut DMatrix<f64>) -> bool {
 /// Written with contiguous column loops rather than nalgebra products: the products of dynamic
 /// matrices this size allocate a packing buffer (matrixmultiply), which a control cycle must
 /// not, and the strided element access they would replace is slower.
+#[multiversion(targets("x86_64+avx2"))]
 pub fn update_task_dynamics(
     model: &Model,
     data: &Data,
@@ -174,6 +177,7 @@ pub fn update_task_dynamics(
 /// `Λ = M_jj − M_jb M_bb⁻¹ M_bj` and `(M⁻¹)_jb = −Λ⁻¹ M_jb M_bb⁻¹`, so
 /// `T = Λ S M⁻¹ = [−M_jb M_bb⁻¹, I]`: no inversion of the joint-space block, one 6 × 6 solve.
 /// (`M⁻¹ Jᵀ` is not formed on this path.)
+#[inline(always)]
 fn full_posture_dynamics(data: &Data, state: &mut TaskState) -> Result<(), TaskError> {
     let m = &data.mass_matrix;
     let n = state.x.len();
@@ -206,15 +210,30 @@ fn full_posture_dynamics(data: &Data, state: &mut TaskState) -> Result<(), TaskE
             state.inertia[(c, r)] = value;
         }
     }
-    state.pinv.as_mut_slice().fill(0.0);
-    state.pinv_t.as_mut_slice().fill(0.0);
-    for r in 0..n {
-        for b in 0..6 {
-            state.pinv[(r, b)] = -x[(b, r)];
-            state.pinv_t[(b, r)] = -x[(b, r)];
+    // T = [−Xᵀ, I] and Tᵀ, each written column by column (contiguous) in one pass.
+    let nv_t = state.pinv_t.nrows();
+    for (r, column) in state
+        .pinv_t
+        .as_mut_slice()
+        .chunks_exact_mut(nv_t)
+        .enumerate()
+    {
+        let (base, joints) = column.split_at_mut(6);
+        for (b, entry) in base.iter_mut().enumerate() {
+            *entry = -x[(b, r)];
         }
-        state.pinv[(r, 6 + r)] = 1.0;
-        state.pinv_t[(6 + r, r)] = 1.0;
+        joints.fill(0.0);
+        joints[r] = 1.0;
+    }
+    for (c, column) in state.pinv.as_mut_slice().chunks_exact_mut(n).enumerate() {
+        if c < 6 {
+            for (r, entry) in column.iter_mut().enumerate() {
+                *entry = -x[(c, r)];
+            }
+        } else {
+            column.fill(0.0);
+            column[c - 6] = 1.0;
+        }
     }
     let (g, h) = (&data.gravity_torques, &data.nonlinear_effects);
     for r in 0..n {
@@ -227,7 +246,11 @@ fn full_posture_dynamics(data: &Data, state: &mut TaskState) -> Result<(), TaskE
         // A posture's bias acceleration J̇ v is zero.
         state.nonlinear_force[r] = hr;
     }
-    state.jacobian_t.tr_copy_from(&state.jacobian);
+    // Jᵀ = [0; I], as the posture's J = [0, I] (row r on DoF 6 + r).
+    state.jacobian_t.as_mut_slice().fill(0.0);
+    for r in 0..n {
+        state.jacobian_t[(6 + r, r)] = 1.0;
+    }
     Ok(())
 }
 
@@ -238,7 +261,7 @@ pub fn dot(a: &[f64], b: &[f64]) -> f64 {
 
 /// `[a · b_0, …, a · b_(K−1)]`, each summed in order like [`dot`] (the same values as `K`
 /// calls), the `K` sums interleaved so that none waits on the previous one's additions.
-#[inline]
+#[inline(always)]
 pub fn dots<const K: usize>(a: &[f64], b: [&[f64]; K]) -> [f64; K] {
     let b = b.map(|b| &b[..a.len()]);
     let mut sums = [0.0; K];
@@ -254,7 +277,7 @@ pub fn dots<const K: usize>(a: &[f64], b: [&[f64]; K]) -> [f64; K] {
 /// interleaved so that none waits on the previous one's additions. With `a` zero outside
 /// `support` (ascending) each is the in-order [`dot`] of `a` and `b_k`: the terms left out
 /// are products with zeros.
-#[inline]
+#[inline(always)]
 pub fn gathered_dots<const K: usize>(a: &[f64], b: [&[f64]; K], support: &[usize]) -> [f64; K] {
     let mut sums = [0.0; K];
     for &i in support {
@@ -268,7 +291,7 @@ pub fn gathered_dots<const K: usize>(a: &[f64], b: [&[f64]; K], support: &[usize
 
 /// `[a · b_0, …, a · b_(K−1)]` summed in order over `support` ([`gathered_dots`], for an `a`
 /// zero outside it) or, without one, over every entry ([`dots`]).
-#[inline]
+#[inline(always)]
 fn dots_on<const K: usize>(a: &[f64], b: [&[f64]; K], support: Option<&[usize]>) -> [f64; K] {
     match support {
         Some(support) => gathered_dots(a, b, support),
@@ -278,6 +301,7 @@ fn dots_on<const K: usize>(a: &[f64], b: [&[f64]; K], support: Option<&[usize]>)
 
 /// `out[c] = a · b_c` for the consecutive columns `b_c` of `b` (`a.len()` entries each), four
 /// at a time with [`dots_on`].
+#[inline(always)]
 fn dots_with_columns(a: &[f64], b: &[f64], support: Option<&[usize]>, out: &mut [f64]) {
     let n = a.len();
     let mut columns = b.chunks_exact(n);
@@ -295,6 +319,7 @@ fn dots_with_columns(a: &[f64], b: &[f64], support: Option<&[usize]>, out: &mut 
 /// (`column.len()` entries each, as many as `weights`): every entry gets its terms `σ w_s b_s`
 /// added in order of `s` — the values of one pass per `s`, `a − w b` for `σ = −1` — four
 /// columns of `b` per pass over `column`.
+#[multiversion(targets("x86_64+avx2"))]
 pub fn add_combination(column: &mut [f64], sign: f64, weights: &[f64], b: &[f64]) {
     let n = column.len();
     let groups = weights.len() / 4;

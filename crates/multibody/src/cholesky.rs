@@ -107,6 +107,85 @@ pub fn solve_in_place_on(model: &Model, data: &Data, x: &mut [f64], support: &[u
     diagonal_and_back_substitution(model, data, x);
 }
 
+/// [`solve_in_place_on`] for several right-hand sides `columns` (consecutive, `model.nv()`
+/// entries each) that share one `support`: up to four columns per pass over the factors,
+/// each column's sums in the order (and so with the values) of [`solve_in_place_on`].
+///
+/// # Panics
+/// If `columns` is not a whole number of `model.nv()`-long columns, `data` was not built for
+/// a model of `model`'s sizes ([`Data::new`]), or `support` holds a DoF `≥ model.nv`.
+#[track_caller]
+#[multiversion(targets("x86_64+avx2"))]
+pub fn solve_columns_in_place_on(
+    model: &Model,
+    data: &Data,
+    columns: &mut [f64],
+    support: &[usize],
+) {
+    check::data("solve_columns_in_place_on", model, data);
+    check::holds("solve_columns_in_place_on", data, Pass::Factorization);
+    let n = model.nv;
+    assert!(
+        n > 0 && columns.len() % n == 0,
+        "solve_columns_in_place_on: {} entries are not whole columns of {n}",
+        columns.len()
+    );
+    let mut blocks = columns.chunks_exact_mut(4 * n);
+    for block in blocks.by_ref() {
+        let (x0, rest) = block.split_at_mut(n);
+        let (x1, rest) = rest.split_at_mut(n);
+        let (x2, x3) = rest.split_at_mut(n);
+        solve_block(model, data, [x0, x1, x2, x3], support);
+    }
+    let rest = blocks.into_remainder();
+    match rest.len() / n {
+        3 => {
+            let (x0, rest) = rest.split_at_mut(n);
+            let (x1, x2) = rest.split_at_mut(n);
+            solve_block(model, data, [x0, x1, x2], support);
+        }
+        2 => {
+            let (x0, x1) = rest.split_at_mut(n);
+            solve_block(model, data, [x0, x1], support);
+        }
+        1 => solve_block(model, data, [rest], support),
+        _ => {}
+    }
+}
+
+/// `K` columns of [`solve_columns_in_place_on`] in one pass: the rows of `U` read once for
+/// all of them.
+#[inline(always)]
+fn solve_block<const K: usize>(model: &Model, data: &Data, x: [&mut [f64]; K], support: &[usize]) {
+    let n = model.nv;
+    let u = data.ltdl.as_slice();
+    let mut x = x;
+    for &k in support.iter().rev() {
+        let s = k + 1..k + 1 + model.dof_descendants[k];
+        let row = &u[k * n + s.start..k * n + s.end];
+        for x in x.iter_mut() {
+            x[k] -= dot(row, &x[s.clone()]);
+        }
+    }
+    for x in x.iter_mut() {
+        for (xi, di) in x.iter_mut().zip(&data.ltdl_diagonal) {
+            *xi /= di;
+        }
+    }
+    for j in 0..n {
+        let s = j + 1..j + 1 + model.dof_descendants[j];
+        let row = &u[j * n + s.start..j * n + s.end];
+        for x in x.iter_mut() {
+            let xj = x[j];
+            if xj != 0.0 {
+                for (xk, &ujk) in x[s.clone()].iter_mut().zip(row) {
+                    *xk -= ujk * xj;
+                }
+            }
+        }
+    }
+}
+
 /// `U y = b` in place, row `k` for each `k` of `rows` (descending: every descendant of `k`
 /// already final).
 #[inline(always)]

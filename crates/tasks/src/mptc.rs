@@ -118,13 +118,17 @@ pub fn update_task_dynamics(
         .minv_jt
         .as_mut_slice()
         .copy_from_slice(state.jacobian_t.as_slice());
-    for (column, support) in state
-        .minv_jt
-        .as_mut_slice()
-        .chunks_exact_mut(nv)
-        .zip(&state.supports)
-    {
-        cholesky::solve_in_place_on(model, data, column, support);
+    // Consecutive rows with one support (a frame's six, a point's three) solved together.
+    let mut r = 0;
+    while r < n {
+        let support = &state.supports[r];
+        let run = state.supports[r..]
+            .iter()
+            .take_while(|s| *s == support)
+            .count();
+        let columns = &mut state.minv_jt.as_mut_slice()[r * nv..(r + run) * nv];
+        cholesky::solve_columns_in_place_on(model, data, columns, support);
+        r += run;
     }
     // Λ⁻¹ = J (M⁻¹ Jᵀ), symmetric: row r from its diagonal on, mirrored.
     {

@@ -84,7 +84,7 @@ fn task_inertia_and_pseudo_inverse_match_the_dense_oracle() {
 
 /// `Task::row_supports` holds every non-zero of the Jacobian rows, and the solve restricted to
 /// a row's support gives the full solve's values, bit for bit, on every task kind whose rows
-/// are sparse.
+/// are sparse; so does the solve of several rows of one support together.
 #[test]
 fn jacobian_rows_vanish_outside_their_supports_and_the_restricted_solve_is_the_full_one() {
     let mut rng = StdRng::seed_from_u64(11);
@@ -121,6 +121,20 @@ fn jacobian_rows_vanish_outside_their_supports_and_the_restricted_solve_is_the_f
                     mb::cholesky::solve_in_place(&model, &data, &mut full);
                     mb::cholesky::solve_in_place_on(&model, &data, &mut restricted, support);
                     assert_eq!(full, restricted, "{robot} {task:?} row {r}");
+                    // The same solve of this row and the next rows of its support, together.
+                    let rows = (r..state.supports.len())
+                        .take_while(|&s| state.supports[s] == *support)
+                        .collect::<Vec<_>>();
+                    let mut together: Vec<f64> = rows
+                        .iter()
+                        .flat_map(|&s| state.jacobian.row(s).iter().copied().collect::<Vec<_>>())
+                        .collect();
+                    mb::cholesky::solve_columns_in_place_on(&model, &data, &mut together, support);
+                    assert_eq!(
+                        &together[..model.nv()],
+                        &restricted[..],
+                        "{robot} {task:?} rows {rows:?}"
+                    );
                 }
             }
         }

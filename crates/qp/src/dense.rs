@@ -50,25 +50,52 @@ pub(crate) fn column_gram(x: &DMatrix<f64>, regularization: f64, gram: &mut DMat
     let x = x.as_slice();
     let g = gram.as_mut_slice();
     let column = |i: usize| &x[i * rows..(i + 1) * rows];
-    for j in 0..cols {
+    let mut j = 0;
+    // Two columns j, j + 1 at a time against four columns i ≤ j: the four read once for both.
+    while j + 1 < cols {
+        let (xa, xb) = (column(j), column(j + 1));
+        let blocks = (j + 1) / 4;
+        for b in 0..blocks {
+            let i = 4 * b;
+            let y = [column(i), column(i + 1), column(i + 2), column(i + 3)];
+            let (va, vb) = dots2x4(xa, xb, y);
+            for k in 0..4 {
+                set_symmetric(g, cols, i + k, j, va[k]);
+                set_symmetric(g, cols, i + k, j + 1, vb[k]);
+            }
+        }
+        for i in 4 * blocks..=j {
+            set_symmetric(g, cols, i, j, dot(column(i), xa));
+        }
+        for i in 4 * blocks..=j + 1 {
+            set_symmetric(g, cols, i, j + 1, dot(column(i), xb));
+        }
+        j += 2;
+    }
+    if j < cols {
         let xj = column(j);
-        let mut set = |i: usize, v: f64| {
-            g[j * cols + i] = v;
-            g[i * cols + j] = v;
-        };
         let blocks = (j + 1) / 4;
         for b in 0..blocks {
             let i = 4 * b;
             let values = dots4(xj, [column(i), column(i + 1), column(i + 2), column(i + 3)]);
             for (k, v) in values.into_iter().enumerate() {
-                set(i + k, v);
+                set_symmetric(g, cols, i + k, j, v);
             }
         }
         for i in 4 * blocks..=j {
-            set(i, dot(column(i), xj));
+            set_symmetric(g, cols, i, j, dot(column(i), xj));
         }
+    }
+    for j in 0..cols {
         g[j * cols + j] += regularization;
     }
+}
+
+/// Entries `(i, j)` and `(j, i)` of a column-major `cols × cols` matrix.
+#[inline(always)]
+fn set_symmetric(g: &mut [f64], cols: usize, i: usize, j: usize, v: f64) {
+    g[j * cols + i] = v;
+    g[i * cols + j] = v;
 }
 
 /// Gram matrix of the rows: `gram ← XXᵀ + εI` (full symmetric), accumulated as Σ_k x_k x_kᵀ
@@ -163,6 +190,48 @@ fn dots4(x: &[f64], y: [&[f64]; 4]) -> [f64; 4] {
     out
 }
 
+/// [`dots4`] of `a` and of `b` with the same four `y`, in one pass: each of the eight sums
+/// exactly as [`dot`] sums it.
+#[inline(always)]
+fn dots2x4(a: &[f64], b: &[f64], y: [&[f64]; 4]) -> ([f64; 4], [f64; 4]) {
+    let n = a.len();
+    let b = &b[..n];
+    let [y0, y1, y2, y3] = y.map(|y| &y[..n]);
+    let (mut acc_a, mut acc_b) = ([[0.0f64; 4]; 4], [[0.0f64; 4]; 4]);
+    let chunks = a
+        .chunks_exact(4)
+        .zip(b.chunks_exact(4))
+        .zip(y0.chunks_exact(4))
+        .zip(y1.chunks_exact(4))
+        .zip(y2.chunks_exact(4))
+        .zip(y3.chunks_exact(4));
+    for (((((a, b), y0), y1), y2), y3) in chunks {
+        for l in 0..4 {
+            acc_a[0][l] += y0[l] * a[l];
+            acc_a[1][l] += y1[l] * a[l];
+            acc_a[2][l] += y2[l] * a[l];
+            acc_a[3][l] += y3[l] * a[l];
+            acc_b[0][l] += y0[l] * b[l];
+            acc_b[1][l] += y1[l] * b[l];
+            acc_b[2][l] += y2[l] * b[l];
+            acc_b[3][l] += y3[l] * b[l];
+        }
+    }
+    let full = n - n % 4;
+    let finish = |acc: &[[f64; 4]; 4], x: &[f64]| -> [f64; 4] {
+        let mut out = [0.0; 4];
+        for ((out, acc), y) in out.iter_mut().zip(acc).zip([y0, y1, y2, y3]) {
+            let mut sum = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+            for (p, q) in y[full..].iter().zip(&x[full..]) {
+                sum += p * q;
+            }
+            *out = sum;
+        }
+        out
+    };
+    (finish(&acc_a, a), finish(&acc_b, b))
+}
+
 /// y ← M x for a column-major matrix (column axpys, contiguous access).
 #[multiversion(targets("x86_64+avx2"))]
 pub(crate) fn mat_vec(mat: &DMatrix<f64>, x: &[f64], y: &mut [f64]) {
@@ -253,6 +322,31 @@ pub(crate) fn cholesky_solve_in_place(l: &DMatrix<f64>, x: &mut DVector<f64>) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn every_gram_entry_is_the_dot_of_its_two_columns_bit_for_bit() {
+        // The blocked passes (two columns against four) must sum each entry as `dot` does.
+        for rows in [1, 3, 4, 7, 12] {
+            for cols in 1..=10 {
+                let x = DMatrix::from_fn(rows, cols, |i, j| {
+                    ((i * 31 + j * 17) % 13) as f64 / 3.7 - 1.3
+                });
+                let mut gram = DMatrix::zeros(cols, cols);
+                column_gram(&x, 0.25, &mut gram);
+                for i in 0..cols {
+                    for j in 0..cols {
+                        let expected = dot(x.column(i).as_slice(), x.column(j).as_slice())
+                            + if i == j { 0.25 } else { 0.0 };
+                        assert_eq!(
+                            gram[(i, j)].to_bits(),
+                            expected.to_bits(),
+                            "({i}, {j}) of {rows} × {cols}"
+                        );
+                    }
+                }
+            }
+        }
+    }
 
     #[test]
     fn cholesky_matches_nalgebra() {

@@ -345,6 +345,39 @@ pub fn add_combination(column: &mut [f64], sign: f64, weights: &[f64], b: &[f64]
     }
 }
 
+/// [`add_combination`] of two columns with the same `b` in one pass over `b`: each entry of
+/// each column gets its terms added as [`add_combination`] adds them.
+#[multiversion(targets("x86_64+avx2"))]
+pub fn add_combinations2(columns: [&mut [f64]; 2], sign: f64, weights: [&[f64]; 2], b: &[f64]) {
+    let [first, second] = columns;
+    let n = first.len();
+    let second = &mut second[..n];
+    let count = weights[0].len();
+    let (w0, w1) = (&weights[0][..count], &weights[1][..count]);
+    let groups = count / 4;
+    for g in 0..groups {
+        let wa: [f64; 4] = std::array::from_fn(|k| sign * w0[4 * g + k]);
+        let wb: [f64; 4] = std::array::from_fn(|k| sign * w1[4 * g + k]);
+        let b = &b[4 * g * n..(4 * g + 4) * n];
+        let (b0, rest) = b.split_at(n);
+        let (b1, rest) = rest.split_at(n);
+        let (b2, b3) = rest.split_at(n);
+        let entries = first.iter_mut().zip(second.iter_mut());
+        for (((((a, c), &x0), &x1), &x2), &x3) in entries.zip(b0).zip(b1).zip(b2).zip(b3) {
+            *a = *a + wa[0] * x0 + wa[1] * x1 + wa[2] * x2 + wa[3] * x3;
+            *c = *c + wb[0] * x0 + wb[1] * x1 + wb[2] * x2 + wb[3] * x3;
+        }
+    }
+    for s in 4 * groups..count {
+        let (wa, wb) = (sign * w0[s], sign * w1[s]);
+        let entries = first.iter_mut().zip(second.iter_mut());
+        for ((a, c), &x) in entries.zip(&b[s * n..(s + 1) * n]) {
+            *a += wa * x;
+            *c += wb * x;
+        }
+    }
+}
+
 /// Task position error `x̃ = x_ref − x` and velocity error `x̃̇ = ẋ_ref − J v`, at index `r`.
 #[inline]
 fn errors(state: &TaskState, reference: &TaskReference, r: usize) -> (f64, f64) {

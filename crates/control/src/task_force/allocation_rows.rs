@@ -2,9 +2,8 @@
 //! wrench cones on the estimated contact wrenches.
 
 use super::{Allocation, TaskForceController};
-use nalgebra::{DMatrix, DVector};
 use saffron_multibody::Data;
-use saffron_tasks::mptc::{add_combination, gathered_dots};
+use saffron_tasks::mptc::{add_combination, add_combinations2, gathered_dots};
 use saffron_tasks::{Task, TaskKind, TaskState};
 
 impl TaskForceController {
@@ -22,15 +21,17 @@ impl TaskForceController {
                 col += 1;
             }
         }
+        let nc = self.coupling.nrows();
         let mut row = 0;
         for state in &self.task_states {
             for r in 0..state.x.len() {
+                let coupling = &mut self.coupling.as_mut_slice()[row * nc..(row + 1) * nc];
                 contact_coupling(
                     state,
                     r,
                     &self.contact_states,
                     (&self.contact_supports, &self.contact_runs),
-                    &mut self.row_contact,
+                    coupling,
                 );
                 let column = &mut self.a_t.as_mut_slice()[row * nu..(row + 1) * nu];
                 self.c[row] = fill_row(
@@ -39,11 +40,29 @@ impl TaskForceController {
                     state,
                     r,
                     &self.contact_states,
-                    &self.contact_b_t,
-                    &self.row_contact,
+                    coupling,
                     column,
                 );
                 row += 1;
+            }
+        }
+        if self.allocation == Allocation::ContactEstimate {
+            // A = T_k Sᵀ − (T_k J_cᵀ)(T_c Sᵀ): two rows per pass over T_c Sᵀ.
+            let na = self.actuated.len();
+            let b = self.contact_b_t.as_slice();
+            let weights = self.coupling.as_slice();
+            let mut rows = self.a_t.as_mut_slice().chunks_exact_mut(nu).enumerate();
+            while let Some((r0, first)) = rows.next() {
+                let w0 = &weights[r0 * nc..(r0 + 1) * nc];
+                match rows.next() {
+                    Some((r1, second)) => add_combinations2(
+                        [&mut first[..na], &mut second[..na]],
+                        -1.0,
+                        [w0, &weights[r1 * nc..(r1 + 1) * nc]],
+                        b,
+                    ),
+                    None => add_combination(&mut first[..na], -1.0, w0, b),
+                }
             }
         }
     }
@@ -110,7 +129,7 @@ fn contact_coupling(
     r: usize,
     contacts: &[TaskState],
     (supports, runs): (&[Vec<usize>], &[usize]),
-    out: &mut DVector<f64>,
+    out: &mut [f64],
 ) {
     let nv = state.pinv_t.nrows();
     let t = &state.pinv_t.as_slice()[r * nv..(r + 1) * nv];
@@ -122,7 +141,7 @@ fn contact_coupling(
             let support = &supports[row0 + s];
             let same = runs[row0 + s];
             let row = |k: usize| &rows[(s + k) * nv..(s + k + 1) * nv];
-            let out = &mut out.as_mut_slice()[row0 + s..];
+            let out = &mut out[row0 + s..];
             match same {
                 4 => out[..4].copy_from_slice(&gathered_dots(
                     t,
@@ -142,17 +161,16 @@ fn contact_coupling(
     }
 }
 
-/// Row `r` of a task's block of `A` (written into `column`, a column of `Aᵀ`); returns that
-/// row's offset `c`.
-#[allow(clippy::too_many_arguments)]
+/// Row `r` of a task's block of `A` (written into `column`, a column of `Aᵀ`), but for the
+/// contact estimate's `−(T_k J_cᵀ)(T_c Sᵀ)`, which [`TaskForceController::assemble_allocation`]
+/// subtracts afterwards; returns that row's offset `c`.
 fn fill_row(
     allocation: Allocation,
     actuated: &[usize],
     state: &TaskState,
     r: usize,
     contacts: &[TaskState],
-    contact_b_t: &DMatrix<f64>,
-    coupling: &DVector<f64>,
+    coupling: &[f64],
     column: &mut [f64],
 ) -> f64 {
     let nv = state.pinv_t.nrows();
@@ -162,24 +180,17 @@ fn fill_row(
     }
     match allocation {
         Allocation::ContactEstimate => {
-            // A = T_k Sᵀ − (T_k J_cᵀ) T_c Sᵀ,  c = (T_k J_cᵀ) (T_c h − Λ_c J̇_c v).
+            // c = (T_k J_cᵀ) (T_c h − Λ_c J̇_c v).
             let mut offset = 0.0;
             let nonlinear = contacts.iter().flat_map(|c| c.nonlinear_force.iter());
             for (&weight, &h_s) in coupling.iter().zip(nonlinear) {
                 offset += weight * h_s;
             }
-            let na = actuated.len();
-            add_combination(
-                &mut column[..na],
-                -1.0,
-                coupling.as_slice(),
-                contact_b_t.as_slice(),
-            );
             offset
         }
         Allocation::PseudoControl => {
             // A = T_k [Sᵀ  J_cᵀ],  c = 0.
-            column[actuated.len()..].copy_from_slice(coupling.as_slice());
+            column[actuated.len()..].copy_from_slice(coupling);
             0.0
         }
     }

@@ -123,8 +123,8 @@ pub struct TaskForceController {
     qp_data: QpData,
     status: QpStatus,
     settings: AllocationSettings,
-    /// `T_k J_cᵀ` of one task row, and the generalized-force row of one input.
-    row_contact: DVector<f64>,
+    /// `T_k J_cᵀ` of every task row (nc × m, one contiguous column per row).
+    coupling: DMatrix<f64>,
     /// The DoFs where each stacked contact row of `J_c` can be non-zero ([`Task::row_supports`]),
     /// and how many rows from each on (up to four, within its contact) share that support.
     contact_supports: Vec<Vec<usize>>,
@@ -299,7 +299,7 @@ impl TaskForceController {
             qp_data,
             status: QpStatus::Unconstrained,
             settings,
-            row_contact: DVector::zeros(nc),
+            coupling: DMatrix::zeros(nc, m),
             contact_supports,
             contact_runs,
             u: DVector::zeros(nu),

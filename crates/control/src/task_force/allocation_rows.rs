@@ -3,7 +3,7 @@
 
 use super::{Allocation, TaskForceController};
 use saffron_multibody::Data;
-use saffron_tasks::mptc::{add_combination, add_combinations2, gathered_dots};
+use saffron_tasks::mptc::{add_combination, add_combinations2};
 use saffron_tasks::{Task, TaskKind, TaskState};
 
 impl TaskForceController {
@@ -15,9 +15,9 @@ impl TaskForceController {
             let nv = contact.pinv_t.nrows();
             for s in 0..contact.x.len() {
                 let t_cs = &contact.pinv_t.as_slice()[s * nv..(s + 1) * nv];
-                for (i, &dof) in self.actuated.iter().enumerate() {
-                    self.contact_b_t[(i, col)] = t_cs[dof];
-                }
+                let na = self.actuated.len();
+                let b_col = &mut self.contact_b_t.as_mut_slice()[col * na..(col + 1) * na];
+                self.actuated_dofs.select(t_cs, b_col);
                 col += 1;
             }
         }
@@ -30,13 +30,13 @@ impl TaskForceController {
                     state,
                     r,
                     &self.contact_states,
-                    (&self.contact_supports, &self.contact_runs),
+                    &self.contact_blocks,
                     coupling,
                 );
                 let column = &mut self.a_t.as_mut_slice()[row * nu..(row + 1) * nu];
                 self.c[row] = fill_row(
                     self.allocation,
-                    &self.actuated,
+                    &self.actuated_dofs,
                     state,
                     r,
                     &self.contact_states,
@@ -93,20 +93,68 @@ impl TaskForceController {
     }
 }
 
-/// For each stacked contact row, how many rows from it on (itself included, at most four,
-/// within its contact) have the same support.
-pub(super) fn same_support_runs(contacts: &[Task], supports: &[Vec<usize>]) -> Vec<usize> {
-    let mut runs = Vec::with_capacity(supports.len());
-    let mut row0 = 0;
-    for contact in contacts {
-        let rows = &supports[row0..row0 + contact.dim()];
-        for (s, support) in rows.iter().enumerate() {
-            let same = rows[s..].iter().take(4).take_while(|o| *o == support);
-            runs.push(same.count());
-        }
-        row0 += contact.dim();
+/// The actuated DoFs ([`super::actuated_dofs`]), and whether they are one contiguous range (every
+/// joint but a free-flyer root), where selecting them is a copy.
+pub(super) struct ActuatedDofs {
+    dofs: Vec<usize>,
+    contiguous: bool,
+}
+
+impl ActuatedDofs {
+    pub(super) fn new(dofs: Vec<usize>) -> Self {
+        let contiguous = dofs.windows(2).all(|w| w[1] == w[0] + 1);
+        ActuatedDofs { dofs, contiguous }
     }
-    runs
+
+    pub(super) fn len(&self) -> usize {
+        self.dofs.len()
+    }
+
+    /// `out[i] = values[dofs[i]]`, `S values` for the selection `S` of the actuated DoFs.
+    pub(super) fn select(&self, values: &[f64], out: &mut [f64]) {
+        match (self.contiguous, self.dofs.first()) {
+            (true, Some(&first)) => out.copy_from_slice(&values[first..first + self.dofs.len()]),
+            _ => {
+                for (o, &dof) in out.iter_mut().zip(&self.dofs) {
+                    *o = values[dof];
+                }
+            }
+        }
+    }
+}
+
+/// Consecutive rows of one planned contact with one support ([`Task::row_supports`]): a
+/// frame's six, a point's three.
+pub(super) struct ContactBlock {
+    /// The planned contact, and its first row of the block.
+    contact: usize,
+    first: usize,
+    rows: usize,
+    /// The DoFs where the block's rows of `J_c` can be non-zero, ascending.
+    support: Vec<usize>,
+}
+
+/// The planned contacts' rows in [`ContactBlock`]s, in stacked order.
+pub(super) fn contact_blocks(contacts: &[Task], supports: &[Vec<usize>]) -> Vec<ContactBlock> {
+    let mut blocks = Vec::new();
+    let mut row0 = 0;
+    for (contact, task) in contacts.iter().enumerate() {
+        let rows = &supports[row0..row0 + task.dim()];
+        let mut first = 0;
+        while first < rows.len() {
+            let support = &rows[first];
+            let count = rows[first..].iter().take_while(|s| *s == support).count();
+            blocks.push(ContactBlock {
+                contact,
+                first,
+                rows: count,
+                support: support.clone(),
+            });
+            first += count;
+        }
+        row0 += task.dim();
+    }
+    blocks
 }
 
 /// Number of 6D contact frames among the planned contacts.
@@ -120,45 +168,59 @@ pub(super) fn contact_frame_count(contacts: &[Task]) -> usize {
         .sum()
 }
 
-/// `T_k J_cᵀ` for row `r` of task `k`, over all contacts: one inner product per contact row,
-/// over that row's support (`supports`, stacked like the rows) only — the terms left out are
-/// products with structural zeros of `J_c`, so each sum is the full one's. Consecutive rows
-/// with the same support (the six rows of a frame) are summed together, up to four at a time.
+/// `T_k J_cᵀ` for row `r` of task `k`, over all contacts: each entry the inner product of the
+/// task row with a contact row over that row's support only — the terms left out are products
+/// with structural zeros of `J_c`, so each sum is the full one's, in the order of the DoFs.
+/// A block's rows are summed together: at each DoF of the support, the block's entries of
+/// `J_c` are one contiguous slice of its column.
 fn contact_coupling(
     state: &TaskState,
     r: usize,
     contacts: &[TaskState],
-    (supports, runs): (&[Vec<usize>], &[usize]),
+    blocks: &[ContactBlock],
     out: &mut [f64],
 ) {
     let nv = state.pinv_t.nrows();
     let t = &state.pinv_t.as_slice()[r * nv..(r + 1) * nv];
     let mut row0 = 0;
-    for contact in contacts {
-        let rows = contact.jacobian_t.as_slice();
-        let mut s = 0;
-        while s < contact.x.len() {
-            let support = &supports[row0 + s];
-            let same = runs[row0 + s];
-            let row = |k: usize| &rows[(s + k) * nv..(s + k + 1) * nv];
-            let out = &mut out[row0 + s..];
-            match same {
-                4 => out[..4].copy_from_slice(&gathered_dots(
-                    t,
-                    [row(0), row(1), row(2), row(3)],
-                    support,
-                )),
-                2 | 3 => out[..2].copy_from_slice(&gathered_dots(t, [row(0), row(1)], support)),
-                _ => out[..1].copy_from_slice(&gathered_dots(t, [row(0)], support)),
+    for block in blocks {
+        let contact = &contacts[block.contact];
+        let jacobian = (contact.jacobian.as_slice(), contact.x.len());
+        let out = &mut out[row0..row0 + block.rows];
+        match block.rows {
+            6 => out.copy_from_slice(&block_dots::<6>(t, jacobian, block)),
+            3 => out.copy_from_slice(&block_dots::<3>(t, jacobian, block)),
+            _ => {
+                out.fill(0.0);
+                for &dof in &block.support {
+                    let column = &jacobian.0[dof * jacobian.1 + block.first..];
+                    for (sum, &j) in out.iter_mut().zip(column) {
+                        *sum += t[dof] * j;
+                    }
+                }
             }
-            s += match same {
-                4 => 4,
-                2 | 3 => 2,
-                _ => 1,
-            };
         }
-        row0 += contact.x.len();
+        row0 += block.rows;
     }
+}
+
+/// [`contact_coupling`] of one block of `K` rows, its sums in registers: `[Σ_(i ∈ support)
+/// t_i J_(first + k, i)]_k`, for `J` column-major with `dim` rows.
+#[inline(always)]
+fn block_dots<const K: usize>(
+    t: &[f64],
+    (jacobian, dim): (&[f64], usize),
+    block: &ContactBlock,
+) -> [f64; K] {
+    let mut sums = [0.0; K];
+    for &dof in &block.support {
+        let x = t[dof];
+        let column = &jacobian[dof * dim + block.first..][..K];
+        for (sum, &j) in sums.iter_mut().zip(column) {
+            *sum += x * j;
+        }
+    }
+    sums
 }
 
 /// Row `r` of a task's block of `A` (written into `column`, a column of `Aᵀ`), but for the
@@ -166,7 +228,7 @@ fn contact_coupling(
 /// subtracts afterwards; returns that row's offset `c`.
 fn fill_row(
     allocation: Allocation,
-    actuated: &[usize],
+    actuated: &ActuatedDofs,
     state: &TaskState,
     r: usize,
     contacts: &[TaskState],
@@ -175,9 +237,7 @@ fn fill_row(
 ) -> f64 {
     let nv = state.pinv_t.nrows();
     let t = &state.pinv_t.as_slice()[r * nv..(r + 1) * nv];
-    for (a, &dof) in column.iter_mut().zip(actuated) {
-        *a = t[dof];
-    }
+    actuated.select(t, &mut column[..actuated.len()]);
     match allocation {
         Allocation::ContactEstimate => {
             // c = (T_k J_cᵀ) (T_c h − Λ_c J̇_c v).
@@ -193,5 +253,74 @@ fn fill_row(
             column[actuated.len()..].copy_from_slice(coupling);
             0.0
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use saffron_multibody::{compute_all_terms, load_urdf, Model, Root};
+    use saffron_tasks::mptc::{dot, update_task_dynamics};
+
+    fn biped() -> Model {
+        let urdf = concat!(env!("CARGO_MANIFEST_DIR"), "/../../models/biped.urdf");
+        load_urdf(urdf, Root::FreeFlyer).unwrap()
+    }
+
+    /// Every entry of `T_k J_cᵀ` summed over its block's support is the full inner product
+    /// of the task row with the contact row (the same value; only a zero's sign could differ).
+    #[test]
+    fn each_coupling_entry_is_the_full_inner_product_of_its_rows() {
+        let model = biped();
+        let mut data = Data::new(&model);
+        let mut q = model.neutral();
+        q[2] = 0.98;
+        for (i, value) in q.iter_mut().enumerate().skip(7) {
+            *value = 0.1 * (i as f64).sin();
+        }
+        let v: Vec<f64> = (0..model.nv()).map(|i| 0.2 * (i as f64).cos()).collect();
+        compute_all_terms(&model, &mut data, q.as_slice(), &v);
+        let contacts = vec![Task::contact_frames(&model, &["left_sole", "right_sole"]).unwrap()];
+        let task = Task::relative_com_to_frame(&model, "left_sole", &[0, 1, 2]).unwrap();
+        let mut states: Vec<TaskState> = contacts
+            .iter()
+            .chain([&task])
+            .map(|t| TaskState::new(&model, t))
+            .collect();
+        for (t, state) in contacts.iter().chain([&task]).zip(&mut states) {
+            t.update_kinematics(&model, &data, q.as_slice(), &v, state);
+            update_task_dynamics(&model, &data, state).unwrap();
+        }
+        let supports: Vec<Vec<usize>> = contacts
+            .iter()
+            .flat_map(|c| c.row_supports(&model))
+            .collect();
+        let blocks = contact_blocks(&contacts, &supports);
+        assert_eq!(blocks.iter().map(|b| b.rows).collect::<Vec<_>>(), [6, 6]);
+        let (contact_states, task_state) = states.split_at(1);
+        let (contact, task_state) = (&contact_states[0], &task_state[0]);
+        let nv = model.nv();
+        let mut coupling = vec![f64::NAN; 12];
+        let mut non_zero = 0;
+        for r in 0..3 {
+            contact_coupling(task_state, r, contact_states, &blocks, &mut coupling);
+            let t = &task_state.pinv_t.as_slice()[r * nv..(r + 1) * nv];
+            for (s, &entry) in coupling.iter().enumerate() {
+                let j = &contact.jacobian_t.as_slice()[s * nv..(s + 1) * nv];
+                assert_eq!(entry, dot(t, j), "task row {r}, contact row {s}");
+                non_zero += usize::from(entry != 0.0);
+            }
+        }
+        assert!(non_zero > 30, "{non_zero} of 36 entries non-zero");
+    }
+
+    #[test]
+    fn a_contiguous_selection_is_a_copy_and_a_scattered_one_gathers() {
+        let values = [10.0, 11.0, 12.0, 13.0, 14.0];
+        let mut out = [0.0; 3];
+        ActuatedDofs::new(vec![1, 2, 3]).select(&values, &mut out);
+        assert_eq!(out, [11.0, 12.0, 13.0]);
+        ActuatedDofs::new(vec![0, 2, 4]).select(&values, &mut out);
+        assert_eq!(out, [10.0, 12.0, 14.0]);
     }
 }

@@ -28,7 +28,7 @@ use crate::checks::{check_finite_inputs, check_sizes, check_task_gains};
 use crate::consistent_feedback::ConsistentFeedback;
 use crate::contact_wrench::LINEAR_ROWS;
 use crate::saturation::{add_saturated, serial_chains, Saturation};
-use allocation_rows::{contact_frame_count, same_support_runs};
+use allocation_rows::{contact_blocks, contact_frame_count, ActuatedDofs, ContactBlock};
 use nalgebra::{DMatrix, DVector};
 use saffron_multibody::compute_all_terms;
 use saffron_multibody::{Data, JointKind, Model};
@@ -125,10 +125,10 @@ pub struct TaskForceController {
     settings: AllocationSettings,
     /// `T_k J_cᵀ` of every task row (nc × m, one contiguous column per row).
     coupling: DMatrix<f64>,
-    /// The DoFs where each stacked contact row of `J_c` can be non-zero ([`Task::row_supports`]),
-    /// and how many rows from each on (up to four, within its contact) share that support.
-    contact_supports: Vec<Vec<usize>>,
-    contact_runs: Vec<usize>,
+    /// The actuated DoFs, for selecting them from a row of `T`.
+    actuated_dofs: ActuatedDofs,
+    /// The planned contacts' rows grouped by the DoFs where `J_c` can be non-zero.
+    contact_blocks: Vec<ContactBlock>,
     /// Inputs `u = [τ_j; w]` and the commanded joint torques `τ_j` (the first part of `u`).
     u: DVector<f64>,
     torques: DVector<f64>,
@@ -243,7 +243,7 @@ impl TaskForceController {
             .iter()
             .flat_map(|c| c.row_supports(model))
             .collect();
-        let contact_runs = same_support_runs(&contacts, &contact_supports);
+        let contact_blocks = contact_blocks(&contacts, &contact_supports);
         let constrained = settings.contact.is_some() && allocation == Allocation::ContactEstimate;
         let shape = QpShape {
             n: nu,
@@ -300,8 +300,8 @@ impl TaskForceController {
             status: QpStatus::Unconstrained,
             settings,
             coupling: DMatrix::zeros(nc, m),
-            contact_supports,
-            contact_runs,
+            contact_blocks,
+            actuated_dofs: ActuatedDofs::new(actuated.clone()),
             u: DVector::zeros(nu),
             torques: DVector::zeros(actuated.len()),
             feedback_torque: DVector::zeros(nu),

@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
-"""Whole-body RCF on the humanoids of example-robot-data: Talos, Romeo and iCub, standing and
-falling.
+"""Whole-body RCF on the humanoids of example-robot-data: Talos (reduced and full), Romeo and
+iCub, standing and falling.
 
 Their URDFs are not shipped with Saffron (their licences differ from its own), so this script
 finds them in an installed example-robot-data (PyPI), writes two scenarios per robot into
@@ -43,6 +43,12 @@ from check_all import find_robots_dir  # noqa: E402
 ROBOTS = {
     "talos": {
         "urdf": "talos_data/robots/talos_reduced.urdf",
+        "srdf": "talos_data/srdf/talos.srdf",
+        "feet": ["left_sole_link", "right_sole_link"],
+        "locked": [],
+    },
+    "talos_full": {
+        "urdf": "talos_data/robots/talos_full_v2.urdf",
         "srdf": "talos_data/srdf/talos.srdf",
         "feet": ["left_sole_link", "right_sole_link"],
         "locked": [],

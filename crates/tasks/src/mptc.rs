@@ -8,7 +8,7 @@
 //! where the paper splits them into `Λ Q q̇ + C x̃̇` (both vanish on SAFF, where `M` is constant).
 //! Eq. (17) then holds up to `½ x̃̇ᵀ Λ̇ x̃̇`, which is zero whenever `Λ` is constant (SAFF).
 
-use crate::state::TaskState;
+use crate::state::{support_runs, TaskState};
 use crate::task::TaskError;
 use multiversion::multiversion;
 use nalgebra::{DMatrix, DVector};
@@ -119,16 +119,9 @@ pub fn update_task_dynamics(
         .as_mut_slice()
         .copy_from_slice(state.jacobian_t.as_slice());
     // Consecutive rows with one support (a frame's six, a point's three) solved together.
-    let mut r = 0;
-    while r < n {
-        let support = &state.supports[r];
-        let run = state.supports[r..]
-            .iter()
-            .take_while(|s| *s == support)
-            .count();
+    for (r, run) in support_runs(&state.supports) {
         let columns = &mut state.minv_jt.as_mut_slice()[r * nv..(r + run) * nv];
-        cholesky::solve_columns_in_place_on(model, data, columns, support);
-        r += run;
+        cholesky::solve_columns_in_place_on(model, data, columns, &state.supports[r]);
     }
     // Λ⁻¹ = J (M⁻¹ Jᵀ), symmetric: row r from its diagonal on, mirrored.
     {

@@ -79,6 +79,22 @@ impl TaskState {
     }
 }
 
+/// The runs of consecutive rows with one support (a frame's six rows, a point's three) in
+/// `supports` ([`TaskState::supports`]), as `(first row, rows)`, in order.
+pub fn support_runs(supports: &[Vec<usize>]) -> impl Iterator<Item = (usize, usize)> + '_ {
+    let mut first = 0;
+    std::iter::from_fn(move || {
+        let support = supports.get(first)?;
+        let rows = supports[first..]
+            .iter()
+            .take_while(|s| *s == support)
+            .count();
+        let run = (first, rows);
+        first += rows;
+        Some(run)
+    })
+}
+
 /// Whether `task` is a posture over all joints of a free-flyer robot, row r on DoF 6 + r.
 fn is_full_posture(model: &Model, task: &Task) -> bool {
     let TaskKind::JointPosture { joints } = &task.kind else {

@@ -4,6 +4,7 @@
 use super::{Allocation, TaskForceController};
 use saffron_multibody::Data;
 use saffron_tasks::mptc::{add_combination, add_combinations2};
+use saffron_tasks::state::support_runs;
 use saffron_tasks::{Task, TaskKind, TaskState};
 
 impl TaskForceController {
@@ -134,25 +135,19 @@ pub(super) struct ContactBlock {
     support: Vec<usize>,
 }
 
-/// The planned contacts' rows in [`ContactBlock`]s, in stacked order.
-pub(super) fn contact_blocks(contacts: &[Task], supports: &[Vec<usize>]) -> Vec<ContactBlock> {
+/// The planned contacts' rows in [`ContactBlock`]s, in stacked order, from the row supports
+/// their states hold.
+pub(super) fn contact_blocks(contacts: &[TaskState]) -> Vec<ContactBlock> {
     let mut blocks = Vec::new();
-    let mut row0 = 0;
-    for (contact, task) in contacts.iter().enumerate() {
-        let rows = &supports[row0..row0 + task.dim()];
-        let mut first = 0;
-        while first < rows.len() {
-            let support = &rows[first];
-            let count = rows[first..].iter().take_while(|s| *s == support).count();
+    for (contact, state) in contacts.iter().enumerate() {
+        for (first, rows) in support_runs(&state.supports) {
             blocks.push(ContactBlock {
                 contact,
                 first,
-                rows: count,
-                support: support.clone(),
+                rows,
+                support: state.supports[first].clone(),
             });
-            first += count;
         }
-        row0 += task.dim();
     }
     blocks
 }
@@ -280,7 +275,7 @@ mod tests {
         }
         let v: Vec<f64> = (0..model.nv()).map(|i| 0.2 * (i as f64).cos()).collect();
         compute_all_terms(&model, &mut data, q.as_slice(), &v);
-        let contacts = vec![Task::contact_frames(&model, &["left_sole", "right_sole"]).unwrap()];
+        let contacts = [Task::contact_frames(&model, &["left_sole", "right_sole"]).unwrap()];
         let task = Task::relative_com_to_frame(&model, "left_sole", &[0, 1, 2]).unwrap();
         let mut states: Vec<TaskState> = contacts
             .iter()
@@ -291,13 +286,9 @@ mod tests {
             t.update_kinematics(&model, &data, q.as_slice(), &v, state);
             update_task_dynamics(&model, &data, state).unwrap();
         }
-        let supports: Vec<Vec<usize>> = contacts
-            .iter()
-            .flat_map(|c| c.row_supports(&model))
-            .collect();
-        let blocks = contact_blocks(&contacts, &supports);
-        assert_eq!(blocks.iter().map(|b| b.rows).collect::<Vec<_>>(), [6, 6]);
         let (contact_states, task_state) = states.split_at(1);
+        let blocks = contact_blocks(contact_states);
+        assert_eq!(blocks.iter().map(|b| b.rows).collect::<Vec<_>>(), [6, 6]);
         let (contact, task_state) = (&contact_states[0], &task_state[0]);
         let nv = model.nv();
         let mut coupling = vec![f64::NAN; 12];

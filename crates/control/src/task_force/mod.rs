@@ -239,11 +239,7 @@ impl TaskForceController {
                 0
             };
         let contact_frames = contact_frame_count(&contacts);
-        let contact_supports: Vec<Vec<usize>> = contacts
-            .iter()
-            .flat_map(|c| c.row_supports(model))
-            .collect();
-        let contact_blocks = contact_blocks(&contacts, &contact_supports);
+        let contact_blocks = contact_blocks(&contact_states);
         let constrained = settings.contact.is_some() && allocation == Allocation::ContactEstimate;
         let shape = QpShape {
             n: nu,

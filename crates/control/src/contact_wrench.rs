@@ -94,28 +94,28 @@ impl ContactConstraints {
                 (0..3).map(|r| rotation[(r, k % 3)] * world[base + r]).sum()
             })
         };
-        // Σ over the row's non-zero coefficients; a zero coefficient contributes −0.0, the
-        // exact identity of addition, so the sum is that of the non-zero terms, without a branch.
-        let combine = |row: &WrenchRow, local: &WrenchRow| -> f64 {
-            (0..6)
-                .map(|k| {
-                    if row[k] != 0.0 {
-                        row[k] * local[k]
-                    } else {
-                        -0.0
-                    }
-                })
-                .sum()
-        };
-        let (cone, linear) = (self.cone_rows(), self.linear_rows());
+        let (cone, linear) = (self.cone_rows().map(sparse), self.linear_rows().map(sparse));
         let (cone_row0, linear_row0) = (CONE_ROWS * contact, LINEAR_ROWS * contact);
-        for j in 0..n {
-            let wrench = local(Some(j));
+        // The variables LANES at a time: each row's few terms added to all of them at once.
+        for j0 in (0..n).step_by(LANES) {
+            let width = LANES.min(n - j0);
+            let mut wrenches = [[0.0; LANES]; 6];
+            for l in 0..width {
+                for (component, value) in wrenches.iter_mut().zip(local(Some(j0 + l))) {
+                    component[l] = value;
+                }
+            }
             for (k, row) in cone.iter().enumerate() {
-                d.cone_matrix[(cone_row0 + k, j)] = combine(row, &wrench);
+                let values = combine_lanes(row, &wrenches);
+                for (l, &value) in values[..width].iter().enumerate() {
+                    d.cone_matrix[(cone_row0 + k, j0 + l)] = value;
+                }
             }
             for (k, row) in linear.iter().enumerate() {
-                d.g[(linear_row0 + k, j)] = combine(row, &wrench);
+                let values = combine_lanes(row, &wrenches);
+                for (l, &value) in values[..width].iter().enumerate() {
+                    d.g[(linear_row0 + k, j0 + l)] = value;
+                }
             }
         }
         let offset = local(None);
@@ -141,6 +141,55 @@ impl ContactConstraints {
             d.h[r] = f64::INFINITY;
         }
     }
+}
+
+/// The non-zero coefficients of a [`WrenchRow`], `(component, coefficient)` in component
+/// order: the rows are fixed, so which terms count is decided once per call, not per term.
+#[derive(Clone, Copy)]
+struct SparseRow {
+    terms: [(usize, f64); 6],
+    len: usize,
+}
+
+fn sparse(row: WrenchRow) -> SparseRow {
+    let mut sparse = SparseRow {
+        terms: [(0, 0.0); 6],
+        len: 0,
+    };
+    for (k, &coefficient) in row.iter().enumerate() {
+        if coefficient != 0.0 {
+            sparse.terms[sparse.len] = (k, coefficient);
+            sparse.len += 1;
+        }
+    }
+    sparse
+}
+
+/// Variables whose rows [`ContactConstraints::write_rows`] forms together.
+const LANES: usize = 8;
+
+/// `row · local`, summed in component order from −0.0 over the row's non-zero coefficients:
+/// in the full sum a zero coefficient's term would be −0.0, the exact identity of addition, so
+/// this is that sum — without the product with a zero, which would be NaN for an infinite
+/// `local`.
+#[inline(always)]
+fn combine(row: &SparseRow, local: &WrenchRow) -> f64 {
+    row.terms[..row.len]
+        .iter()
+        .fold(-0.0, |sum, &(k, coefficient)| sum + coefficient * local[k])
+}
+
+/// [`combine`] of one row with the local wrenches of [`LANES`] variables (`wrenches[k][l]`:
+/// component `k` of variable `l`'s), each sum in the same order.
+#[inline(always)]
+fn combine_lanes(row: &SparseRow, wrenches: &[[f64; LANES]; 6]) -> [f64; LANES] {
+    let mut sums = [-0.0; LANES];
+    for &(k, coefficient) in &row.terms[..row.len] {
+        for (sum, &w) in sums.iter_mut().zip(&wrenches[k]) {
+            *sum += coefficient * w;
+        }
+    }
+    sums
 }
 
 #[cfg(test)]

@@ -23,6 +23,15 @@ impl TaskForceController {
             }
         }
         let nc = self.coupling.nrows();
+        // The planned contacts' T_c h − Λ_c J̇_c v, stacked, for the offsets c.
+        let mut s = 0;
+        for contact in &self.contact_states {
+            let rows = contact.x.len();
+            self.contact_nonlinear
+                .rows_mut(s, rows)
+                .copy_from(&contact.nonlinear_force);
+            s += rows;
+        }
         let mut row = 0;
         for state in &self.task_states {
             for r in 0..state.x.len() {
@@ -40,7 +49,7 @@ impl TaskForceController {
                     &self.actuated_dofs,
                     state,
                     r,
-                    &self.contact_states,
+                    self.contact_nonlinear.as_slice(),
                     coupling,
                     column,
                 );
@@ -220,13 +229,14 @@ fn block_dots<const K: usize>(
 
 /// Row `r` of a task's block of `A` (written into `column`, a column of `Aᵀ`), but for the
 /// contact estimate's `−(T_k J_cᵀ)(T_c Sᵀ)`, which [`TaskForceController::assemble_allocation`]
-/// subtracts afterwards; returns that row's offset `c`.
+/// subtracts afterwards; returns that row's offset `c` (`contact_nonlinear`: the planned
+/// contacts' `T_c h − Λ_c J̇_c v`, stacked).
 fn fill_row(
     allocation: Allocation,
     actuated: &ActuatedDofs,
     state: &TaskState,
     r: usize,
-    contacts: &[TaskState],
+    contact_nonlinear: &[f64],
     coupling: &[f64],
     column: &mut [f64],
 ) -> f64 {
@@ -237,8 +247,7 @@ fn fill_row(
         Allocation::ContactEstimate => {
             // c = (T_k J_cᵀ) (T_c h − Λ_c J̇_c v).
             let mut offset = 0.0;
-            let nonlinear = contacts.iter().flat_map(|c| c.nonlinear_force.iter());
-            for (&weight, &h_s) in coupling.iter().zip(nonlinear) {
+            for (&weight, &h_s) in coupling.iter().zip(contact_nonlinear) {
                 offset += weight * h_s;
             }
             offset

@@ -116,6 +116,8 @@ pub struct TaskForceController {
     /// `(T_c Sᵀ)ᵀ`, the planned contacts' pseudo-inverse on the inputs (nu × contact rows).
     contact_b_t: DMatrix<f64>,
     c: DVector<f64>,
+    /// The planned contacts' `T_c h − Λ_c J̇_c v`, stacked (nc).
+    contact_nonlinear: DVector<f64>,
     desired: DVector<f64>,
     desired_k: Vec<DVector<f64>>,
     /// The torque-allocation QP (closed form when feasible, clarabel otherwise) and its data.
@@ -290,6 +292,7 @@ impl TaskForceController {
             a_t: DMatrix::zeros(nu, m),
             contact_b_t: DMatrix::zeros(actuated.len(), nc),
             c: DVector::zeros(m),
+            contact_nonlinear: DVector::zeros(nc),
             desired: DVector::zeros(m),
             qp: Allocator::new(shape, QpSettings::default()),
             qp_data,

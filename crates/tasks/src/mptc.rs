@@ -173,7 +173,9 @@ pub fn update_task_dynamics(
 /// closed form from the blocks of `M`: with the Schur complement, `(M⁻¹)_jj = Λ⁻¹` for
 /// `Λ = M_jj − M_jb M_bb⁻¹ M_bj` and `(M⁻¹)_jb = −Λ⁻¹ M_jb M_bb⁻¹`, so
 /// `T = Λ S M⁻¹ = [−M_jb M_bb⁻¹, I]`: no inversion of the joint-space block, one 6 × 6 solve.
-/// (`M⁻¹ Jᵀ` is not formed on this path.)
+/// (`M⁻¹ Jᵀ` is not formed on this path.) The constant blocks — the identity and zeros of `T`
+/// and `Tᵀ`, and `Jᵀ = [0; I]` — were written when the state was made
+/// ([`TaskState::new`]); this writes the base block `−M_jb M_bb⁻¹` of `T` and `Tᵀ` only.
 #[inline(always)]
 fn full_posture_dynamics(data: &Data, state: &mut TaskState) -> Result<(), TaskError> {
     let m = &data.mass_matrix;
@@ -187,27 +189,44 @@ fn full_posture_dynamics(data: &Data, state: &mut TaskState) -> Result<(), TaskE
     let Some(base) = base.cholesky() else {
         return Err(TaskError::SingularTaskInertia);
     };
-    // X = M_bb⁻¹ M_bj, column by column.
+    // X = M_bb⁻¹ M_bj column by column, kept as Xᵀ (n × 6): each row of X contiguous.
+    let xt = state.base_coupling_t.as_mut_slice();
     for c in 0..n {
         let mut column = nalgebra::Vector6::from_fn(|r, _| m[(r, 6 + c)]);
         base.solve_mut(&mut column);
-        state.base_coupling.set_column(c, &column);
+        for (b, &value) in column.iter().enumerate() {
+            xt[b * n + c] = value;
+        }
     }
-    let x = &state.base_coupling;
-    // Row r of M_jb M_bb⁻¹ M_bj from its diagonal on: M_jb's row r is M's column 6 + r above
-    // row 6, X's columns are contiguous.
+    let xt = state.base_coupling_t.as_slice();
+    let x_row = |b: usize| &xt[b * n..(b + 1) * n];
+    // Row r of Λ from its diagonal on: Λ_rc = M_rc − Σ_b (M_jb)_rb X_bc, each sum over b in
+    // order, for all c at once (M_jb's row r is M's column 6 + r above row 6).
     let nv = m.nrows();
     for r in 0..n {
         let m_br = &m.as_slice()[(6 + r) * nv..(6 + r) * nv + 6];
         let row = &mut state.row_scratch[r..n];
-        dots_with_columns(m_br, &x.as_slice()[6 * r..6 * n], None, row);
+        row.fill(0.0);
+        for (b, &weight) in m_br.iter().enumerate() {
+            for (sum, &x) in row.iter_mut().zip(&x_row(b)[r..]) {
+                *sum += weight * x;
+            }
+        }
         for (c, &coupling) in (r..n).zip(row.iter()) {
             let value = m[(6 + r, 6 + c)] - coupling;
             state.inertia[(r, c)] = value;
             state.inertia[(c, r)] = value;
         }
     }
-    // T = [−Xᵀ, I] and Tᵀ, each written column by column (contiguous) in one pass.
+    // The base block of T = [−Xᵀ, I]: columns 0..6 of T, rows 0..6 of Tᵀ's columns.
+    for (b, column) in state.pinv.as_mut_slice()[..6 * n]
+        .chunks_exact_mut(n)
+        .enumerate()
+    {
+        for (entry, &x) in column.iter_mut().zip(x_row(b)) {
+            *entry = -x;
+        }
+    }
     let nv_t = state.pinv_t.nrows();
     for (r, column) in state
         .pinv_t
@@ -215,38 +234,21 @@ fn full_posture_dynamics(data: &Data, state: &mut TaskState) -> Result<(), TaskE
         .chunks_exact_mut(nv_t)
         .enumerate()
     {
-        let (base, joints) = column.split_at_mut(6);
-        for (b, entry) in base.iter_mut().enumerate() {
-            *entry = -x[(b, r)];
-        }
-        joints.fill(0.0);
-        joints[r] = 1.0;
-    }
-    for (c, column) in state.pinv.as_mut_slice().chunks_exact_mut(n).enumerate() {
-        if c < 6 {
-            for (r, entry) in column.iter_mut().enumerate() {
-                *entry = -x[(c, r)];
-            }
-        } else {
-            column.fill(0.0);
-            column[c - 6] = 1.0;
+        for (b, entry) in column[..6].iter_mut().enumerate() {
+            *entry = -xt[b * n + r];
         }
     }
     let (g, h) = (&data.gravity_torques, &data.nonlinear_effects);
     for r in 0..n {
         let (mut gr, mut hr) = (g[6 + r], h[6 + r]);
         for b in 0..6 {
-            gr -= x[(b, r)] * g[b];
-            hr -= x[(b, r)] * h[b];
+            let x = xt[b * n + r];
+            gr -= x * g[b];
+            hr -= x * h[b];
         }
         state.gravity_force[r] = gr;
         // A posture's bias acceleration J̇ v is zero.
         state.nonlinear_force[r] = hr;
-    }
-    // Jᵀ = [0; I], as the posture's J = [0, I] (row r on DoF 6 + r).
-    state.jacobian_t.as_mut_slice().fill(0.0);
-    for r in 0..n {
-        state.jacobian_t[(6 + r, r)] = 1.0;
     }
     Ok(())
 }

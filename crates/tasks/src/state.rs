@@ -33,8 +33,8 @@ pub struct TaskState {
     /// A posture task over every joint of a free-flyer robot, in DoF order: its task dynamics
     /// have a closed form (see [`crate::mptc::update_task_dynamics`]).
     pub(crate) full_posture: bool,
-    /// `M_bb⁻¹ M_bj` (6 × dim) of the closed form.
-    pub(crate) base_coupling: DMatrix<f64>,
+    /// `(M_bb⁻¹ M_bj)ᵀ` (dim × 6) of the closed form.
+    pub(crate) base_coupling_t: DMatrix<f64>,
     /// One row of `Λ⁻¹` while it is formed (dim).
     pub(crate) row_scratch: Vec<f64>,
     /// [`Task::row_supports`] of the task.
@@ -44,7 +44,7 @@ pub struct TaskState {
 impl TaskState {
     pub fn new(model: &Model, task: &Task) -> TaskState {
         let (n, nv) = (task.dim(), model.nv());
-        TaskState {
+        let mut state = TaskState {
             x: DVector::zeros(n),
             xdot: DVector::zeros(n),
             jacobian: DMatrix::zeros(n, nv),
@@ -58,10 +58,19 @@ impl TaskState {
             nonlinear_force: DVector::zeros(n),
             frame_jacobian: Matrix6xX::zeros(nv),
             full_posture: is_full_posture(model, task),
-            base_coupling: DMatrix::zeros(6, n),
+            base_coupling_t: DMatrix::zeros(n, 6),
             row_scratch: vec![0.0; n],
             supports: task.row_supports(model),
+        };
+        if state.full_posture {
+            // The constant blocks of the closed form: T = [−Xᵀ, I], Tᵀ, Jᵀ = [0; I].
+            for r in 0..n {
+                state.pinv[(r, 6 + r)] = 1.0;
+                state.pinv_t[(6 + r, r)] = 1.0;
+                state.jacobian_t[(6 + r, r)] = 1.0;
+            }
         }
+        state
     }
 }
 

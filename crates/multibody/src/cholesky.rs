@@ -108,8 +108,9 @@ pub fn solve_in_place_on(model: &Model, data: &Data, x: &mut [f64], support: &[u
 }
 
 /// [`solve_in_place_on`] for several right-hand sides `columns` (consecutive, `model.nv()`
-/// entries each) that share one `support`: up to four columns per pass over the factors,
-/// each column's sums in the order (and so with the values) of [`solve_in_place_on`].
+/// entries each, each zero outside `support`) that share one `support`: up to four columns
+/// per pass over the factors, each column's sums in the order (and so with the values) of
+/// [`solve_in_place_on`].
 ///
 /// # Panics
 /// If `columns` is not a whole number of `model.nv()`-long columns, `data` was not built for
@@ -129,6 +130,13 @@ pub fn solve_columns_in_place_on(
         n > 0 && columns.len() % n == 0,
         "solve_columns_in_place_on: {} entries are not whole columns of {n}",
         columns.len()
+    );
+    debug_assert!(
+        columns.chunks_exact(n).all(|column| column
+            .iter()
+            .enumerate()
+            .all(|(i, &b)| b == 0.0 || support.binary_search(&i).is_ok())),
+        "solve_columns_in_place_on: a column is not zero outside the support"
     );
     let mut blocks = columns.chunks_exact_mut(4 * n);
     for block in blocks.by_ref() {
@@ -162,6 +170,7 @@ fn solve_block<const K: usize>(model: &Model, data: &Data, x: [&mut [f64]; K], s
     let mut x = x;
     for &k in support.iter().rev() {
         let s = k + 1..k + 1 + model.dof_descendants[k];
+        let s = s.start..s.start + nonzero_prefix(support, &s);
         let row = &u[k * n + s.start..k * n + s.end];
         for x in x.iter_mut() {
             x[k] -= dot(row, &x[s.clone()]);
@@ -181,6 +190,30 @@ fn solve_block<const K: usize>(model: &Model, data: &Data, x: [&mut [f64]; K], s
                 for (xk, &ujk) in x[s.clone()].iter_mut().zip(row) {
                     *xk -= ujk * xj;
                 }
+            }
+        }
+    }
+}
+
+/// How much of the descendants `s` of a DoF of `support` the first substitution's inner
+/// product has to visit when the right-hand side is zero outside `support`: up to the last
+/// DoF of `support` in `s`, rounded up to whole blocks of [`dot`]'s four partial sums (all of
+/// `s` once that reaches its tail). The blocks left out hold products with zeros only, so
+/// [`dot`] over the prefix is [`dot`] over `s`, bit for bit.
+#[inline(always)]
+fn nonzero_prefix(support: &[usize], s: &std::ops::Range<usize>) -> usize {
+    let len = s.len();
+    let last = support[..support.partition_point(|&p| p < s.end)]
+        .last()
+        .filter(|&&p| p >= s.start);
+    match last {
+        None => 0,
+        Some(&p) => {
+            let blocks = (p - s.start) / 4 + 1;
+            if 4 * blocks > len - len % 4 {
+                len
+            } else {
+                4 * blocks
             }
         }
     }

@@ -1,7 +1,8 @@
 //! `saffron bench SCENARIO.toml`: the whole-body controller's cycle over the states of its own
 //! scenario (the scenario is simulated once in rapier and every step's state replayed), with the
-//! time split into the multibody pass, the tasks and the allocation QP, and how often each
-//! allocation path ran, and the rapier step of that one simulation with the closed loop's
+//! time split into the multibody pass, the tasks and the allocation QP, the spread of each
+//! state's fastest round (what the states cost, the machine's interruptions left out), how
+//! often each allocation path ran, and the rapier step of that one simulation with the closed loop's
 //! real-time factor (controller + simulator). With `--pinocchio BIN` the Pinocchio reference benchmark
 //! (`tools/pinocchio-bench`) times `computeAllTerms` on the same URDF in the same run.
 
@@ -54,11 +55,16 @@ fn phases(
 }
 
 /// Median, p99 and count of the cycles of each phase (see [`phases`]; the last, "other", is
-/// left out), `null` for a phase the run never entered.
-fn phase_summary(by_phase: &[Vec<f64>; 4], round2: impl Fn(f64) -> f64) -> serde_json::Value {
+/// left out), and the median and p99 of its states' fastest cycles (`fastest`: each state's
+/// quickest of the rounds, sorted, by phase), `null` for a phase the run never entered.
+fn phase_summary(
+    by_phase: &[Vec<f64>; 4],
+    fastest: &[Vec<f64>; 4],
+    round2: impl Fn(f64) -> f64,
+) -> serde_json::Value {
     let names = ["double_support", "flight", "impact"];
     let mut out = serde_json::Map::new();
-    for (name, cycles) in names.iter().zip(by_phase) {
+    for ((name, cycles), states) in names.iter().zip(by_phase).zip(fastest) {
         let value = if cycles.is_empty() {
             serde_json::Value::Null
         } else {
@@ -66,6 +72,8 @@ fn phase_summary(by_phase: &[Vec<f64>; 4], round2: impl Fn(f64) -> f64) -> serde
                 "median_us": round2(quantile(cycles, 0.5)),
                 "p99_us": round2(quantile(cycles, 0.99)),
                 "cycles": cycles.len(),
+                "fastest_round_median_us": round2(quantile(states, 0.5)),
+                "fastest_round_p99_us": round2(quantile(states, 0.99)),
             })
         };
         out.insert(name.to_string(), value);
@@ -131,6 +139,9 @@ pub fn run(
         .controller(&scenario, kind, &mut data)
         .map_err(|e| format!("{name}: {e}"))?;
     let mut cycles = Vec::with_capacity(states.len() * rounds);
+    // Each state's quickest cycle over the timed rounds: what the state itself costs, with the
+    // machine's interruptions (timer ticks, other processes) that hit single cycles left out.
+    let mut fastest = vec![f64::INFINITY; states.len()];
     let phase_of = phases(&run.rows, scenario.ground.map(|(breaks_at, _)| breaks_at));
     let mut by_phase = [Vec::new(), Vec::new(), Vec::new(), Vec::new()];
     let mut phases = [Vec::new(), Vec::new(), Vec::new()];
@@ -154,6 +165,7 @@ pub fn run(
             }
             let timings = controller.task_force().timings();
             cycles.push(ns / 1000.0);
+            fastest[index] = fastest[index].min(ns / 1000.0);
             if let Some(&phase) = phase_of.get(index) {
                 by_phase[phase].push(ns / 1000.0);
             }
@@ -162,13 +174,28 @@ pub fn run(
             phases[2].push(timings.qp_ns / 1000.0);
         }
     }
+    let mut fastest_by_phase = [Vec::new(), Vec::new(), Vec::new(), Vec::new()];
+    for (index, &cycle) in fastest.iter().enumerate() {
+        if let Some(&phase) = phase_of.get(index) {
+            fastest_by_phase[phase].push(cycle);
+        }
+    }
     cycles.sort_by(f64::total_cmp);
-    for p in phases.iter_mut().chain(by_phase.iter_mut()) {
+    fastest.sort_by(f64::total_cmp);
+    for p in phases
+        .iter_mut()
+        .chain(by_phase.iter_mut())
+        .chain(fastest_by_phase.iter_mut())
+    {
         p.sort_by(f64::total_cmp);
     }
     let round2 = |x: f64| (x * 100.0).round() / 100.0;
     let median = round2(quantile(&cycles, 0.5));
     let p99 = round2(quantile(&cycles, 0.99));
+    let (fastest_median, fastest_p99) = (
+        round2(quantile(&fastest, 0.5)),
+        round2(quantile(&fastest, 0.99)),
+    );
     let mut sim_steps: Vec<f64> = run.rows.iter().map(|r| r.sim_us).collect();
     sim_steps.sort_by(f64::total_cmp);
     let sim_median = round2(quantile(&sim_steps, 0.5));
@@ -185,6 +212,7 @@ pub fn run(
         "run_error": run.error,
         "cycle_median_us": median,
         "cycle_p99_us": p99,
+        "cycle_fastest_round": { "median_us": fastest_median, "p99_us": fastest_p99 },
         "breakdown_median_us": {
             "dynamics": round2(quantile(&phases[0], 0.5)),
             "tasks": round2(quantile(&phases[1], 0.5)),
@@ -196,7 +224,7 @@ pub fn run(
             "qp": round2(quantile(&phases[2], 0.99)),
         },
         "qp_paths": { "closed_form": paths[0], "clarabel": paths[1], "failed": paths[2] },
-        "cycle_by_phase": phase_summary(&by_phase, round2),
+        "cycle_by_phase": phase_summary(&by_phase, &fastest_by_phase, round2),
         "simulation": {
             "substeps": scenario.substeps,
             "rapier_step_median_us": sim_median,
@@ -217,14 +245,18 @@ pub fn run(
         states.len()
     );
     text += &format!("cycle median {median} µs, p99 {p99} µs\n");
+    text += &format!(
+        "each state's fastest of the {rounds} rounds: median {fastest_median} µs, p99 {fastest_p99} µs\n"
+    );
     for (name, phase) in out["cycle_by_phase"].as_object().into_iter().flatten() {
         if let Some(phase) = phase.as_object() {
             text += &format!(
-                "  {}: median {} µs, p99 {} µs over {} cycles\n",
+                "  {}: median {} µs, p99 {} µs over {} cycles (fastest rounds: p99 {} µs)\n",
                 name.replace('_', " "),
                 phase["median_us"],
                 phase["p99_us"],
-                phase["cycles"]
+                phase["cycles"],
+                phase["fastest_round_p99_us"]
             );
         }
     }

@@ -573,6 +573,10 @@ fn controller_bench_reports_cycle_times_and_paths_as_json() {
     let median = v["cycle_median_us"].as_f64().unwrap();
     let p99 = v["cycle_p99_us"].as_f64().unwrap();
     assert!(median > 0.0 && p99 >= median, "{v}");
+    // One round: each state's fastest cycle is its only one, the warm-up left out.
+    let fastest = &v["cycle_fastest_round"];
+    assert_eq!(fastest["median_us"].as_f64(), Some(median), "{v}");
+    assert_eq!(fastest["p99_us"].as_f64(), Some(p99), "{v}");
     for phase in ["dynamics", "tasks", "qp"] {
         assert!(
             v["breakdown_median_us"][phase].as_f64().unwrap() > 0.0,
@@ -616,7 +620,14 @@ fn controller_bench_splits_a_fall_into_double_support_flight_and_impact() {
     );
     assert_eq!(by_phase["impact"]["cycles"], 50, "{by_phase}");
     for phase in ["double_support", "flight", "impact"] {
-        let median = by_phase[phase]["median_us"].as_f64().unwrap();
-        assert!(median > 0.0 && by_phase[phase]["p99_us"].as_f64().unwrap() >= median);
+        let (summary, name) = (&by_phase[phase], phase);
+        let median = summary["median_us"].as_f64().unwrap();
+        assert!(median > 0.0 && summary["p99_us"].as_f64().unwrap() >= median);
+        // One round: the phase's fastest cycles per state are its cycles.
+        assert_eq!(
+            summary["fastest_round_median_us"], summary["median_us"],
+            "{name}"
+        );
+        assert_eq!(summary["fastest_round_p99_us"], summary["p99_us"], "{name}");
     }
 }

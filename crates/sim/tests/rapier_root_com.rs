@@ -3,7 +3,7 @@
 
 mod rapier_common;
 
-use nalgebra::{DMatrix, Vector3};
+use nalgebra::Vector3;
 use rapier3d_f64::math::{Pose, Vector};
 use rapier3d_f64::prelude::{
     GenericJointBuilder, JointAxesMask, MassProperties, PhysicsWorld, RigidBodyBuilder,
@@ -45,13 +45,6 @@ fn offset_model() -> Model {
         LoadOptions::new(Root::FreeFlyer),
     )
     .unwrap()
-}
-
-fn rebuild(lu: nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>) -> DMatrix<f64> {
-    let (p, l, u) = lu.unpack();
-    let mut m = l * u;
-    p.inv_permute_rows(&mut m);
-    m
 }
 
 /// The pitfall, on raw rapier, with the root's centre of mass given as a local offset (its frame
@@ -126,7 +119,7 @@ fn raw_rapier_moves_an_offset_roots_frame_with_its_com_velocity() {
     let u = rapier_velocity(q.as_slice(), v.as_slice(), &base.lever);
     mb.generalized_velocity_mut().copy_from(&u);
     mb.dof_inverse_inertia(&world.bodies);
-    let m_raw = rebuild(mb.inv_augmented_mass().clone());
+    let m_raw = mb.inv_augmented_mass().matrix();
 
     let mut data = Data::new(&model);
     let m_true = crba(&model, &mut data, q.as_slice()).clone();

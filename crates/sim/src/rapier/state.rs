@@ -95,9 +95,7 @@ impl RapierSim {
         };
         let mb = self.world.multibody_joints.get_multibody_mut(index)?;
         mb.dof_inverse_inertia(&self.world.bodies);
-        let (p, l, u) = mb.inv_augmented_mass().clone().unpack();
-        let mut m = l * u;
-        p.inv_permute_rows(&mut m);
+        let m = mb.inv_augmented_mass().matrix();
         let n = m.nrows();
         let mut out = DMatrix::zeros(n, n);
         let order = self.gen_order();

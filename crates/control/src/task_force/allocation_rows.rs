@@ -18,7 +18,7 @@ impl TaskForceController {
                 let t_cs = &contact.pinv_t.as_slice()[s * nv..(s + 1) * nv];
                 let na = self.actuated.len();
                 let b_col = &mut self.contact_b_t.as_mut_slice()[col * na..(col + 1) * na];
-                self.actuated_dofs.select(t_cs, b_col);
+                self.actuated.select(t_cs, b_col);
                 col += 1;
             }
         }
@@ -46,7 +46,7 @@ impl TaskForceController {
                 let column = &mut self.a_t.as_mut_slice()[row * nu..(row + 1) * nu];
                 self.c[row] = fill_row(
                     self.allocation,
-                    &self.actuated_dofs,
+                    &self.actuated,
                     state,
                     r,
                     self.contact_nonlinear.as_slice(),
@@ -103,21 +103,26 @@ impl TaskForceController {
     }
 }
 
-/// The actuated DoFs ([`super::actuated_dofs`]), and whether they are one contiguous range (every
-/// joint but a free-flyer root), where selecting them is a copy.
-pub(super) struct ActuatedDofs {
+/// The actuated DoFs ([`super::actuated_dofs`]; the slice of them through `Deref`), and whether
+/// they are one contiguous range (every joint but a free-flyer root), where selecting them is
+/// a copy.
+pub(crate) struct ActuatedDofs {
     dofs: Vec<usize>,
     contiguous: bool,
+}
+
+impl std::ops::Deref for ActuatedDofs {
+    type Target = [usize];
+
+    fn deref(&self) -> &[usize] {
+        &self.dofs
+    }
 }
 
 impl ActuatedDofs {
     pub(super) fn new(dofs: Vec<usize>) -> Self {
         let contiguous = dofs.windows(2).all(|w| w[1] == w[0] + 1);
         ActuatedDofs { dofs, contiguous }
-    }
-
-    pub(super) fn len(&self) -> usize {
-        self.dofs.len()
     }
 
     /// `out[i] = values[dofs[i]]`, `S values` for the selection `S` of the actuated DoFs.

@@ -107,7 +107,8 @@ pub struct TaskForceController {
     pub(crate) tasks: Vec<(Task, TaskGains)>,
     pub(crate) contacts: Vec<Task>,
     pub allocation: Allocation,
-    pub(crate) actuated: Vec<usize>,
+    /// The DoFs driven by joint torques, in the order of the torques.
+    pub(crate) actuated: ActuatedDofs,
     task_states: Vec<TaskState>,
     contact_states: Vec<TaskState>,
     /// `f_est = A u + c`: the allocation matrix (stored transposed, one contiguous column per
@@ -127,8 +128,6 @@ pub struct TaskForceController {
     settings: AllocationSettings,
     /// `T_k J_cᵀ` of every task row (nc × m, one contiguous column per row).
     coupling: DMatrix<f64>,
-    /// The actuated DoFs, for selecting them from a row of `T`.
-    actuated_dofs: ActuatedDofs,
     /// The planned contacts' rows grouped by the DoFs where `J_c` can be non-zero.
     contact_blocks: Vec<ContactBlock>,
     /// Inputs `u = [τ_j; w]` and the commanded joint torques `τ_j` (the first part of `u`).
@@ -300,7 +299,6 @@ impl TaskForceController {
             settings,
             coupling: DMatrix::zeros(nc, m),
             contact_blocks,
-            actuated_dofs: ActuatedDofs::new(actuated.clone()),
             u: DVector::zeros(nu),
             torques: DVector::zeros(actuated.len()),
             feedback_torque: DVector::zeros(nu),
@@ -310,7 +308,7 @@ impl TaskForceController {
             generalized: DVector::zeros(model.nv()),
             zero_velocity: vec![0.0; model.nv()],
             timings: CycleTimings::default(),
-            actuated,
+            actuated: ActuatedDofs::new(actuated),
         }
     }
 

@@ -151,6 +151,7 @@ struct SparseRow {
     len: usize,
 }
 
+#[inline(always)]
 fn sparse(row: WrenchRow) -> SparseRow {
     let mut sparse = SparseRow {
         terms: [(0, 0.0); 6],

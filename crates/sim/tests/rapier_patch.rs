@@ -9,9 +9,9 @@
 //! - the biped released 1 mm above the ground on its two URDF sole boxes, collapsing: contacts
 //!   and the multibody together.
 //!
-//! Recording: with the `[patch.crates-io]` line of the workspace `Cargo.toml` commented out (the
-//! published crate), `SAFFRON_RAPIER_REFERENCE=write cargo test -p saffron-sim --test
-//! rapier_patch` writes the fixture.
+//! Recording: with the workspace's `rapier3d-f64` dependency pointed at the registry
+//! (`rapier3d-f64 = "0.36.1"`, the published crate), `SAFFRON_RAPIER_REFERENCE=write cargo test
+//! -p saffron-sim --test rapier_patch` writes the fixture.
 
 mod rapier_common;
 

@@ -12,8 +12,9 @@ pub const DEFAULT_DT: f64 = 1e-3;
 /// close to linear in them (the biped standing, nv = 31: 12× real time with 1 substep, 5.2×
 /// with 4; `vendor/rapier3d-f64/SAFFRON.md`); the integration error is first order in the
 /// substep `dt / n` (`tests/rapier_free_fall.rs`), and contacts with the ground are soft
-/// constraints (rapier's `static_contact_softness`, 60 Hz, ζ = 10) re-solved at every substep:
-/// the biped's 0.3 m landing needs at least 3.
+/// constraints (rapier's `static_contact_softness`, 60 Hz, ζ = 10) re-solved at every substep.
+/// The published robustness tables were measured with 4 (`docs/measurements.md` shows what 2
+/// and 3 change).
 pub const DEFAULT_SUBSTEPS: usize = 4;
 
 /// Default Coulomb friction coefficient of the ground and the robot's contact shapes.

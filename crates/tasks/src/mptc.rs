@@ -132,7 +132,7 @@ pub fn update_task_dynamics(
             let row = &mut state.row_scratch[r..n];
             let support = &state.supports[r];
             let (jt_r, x_from_r) = (&jt[r * nv..(r + 1) * nv], &x[r * nv..n * nv]);
-            dots_with_columns(jt_r, x_from_r, Some(support), row);
+            dots_with_columns(jt_r, x_from_r, support, row);
             for (c, &value) in (r..n).zip(row.iter()) {
                 inertia[c * n + r] = value;
                 inertia[r * n + c] = value;
@@ -288,29 +288,19 @@ pub fn gathered_dots<const K: usize>(a: &[f64], b: [&[f64]; K], support: &[usize
     sums
 }
 
-/// `[a · b_0, …, a · b_(K−1)]` summed in order over `support` ([`gathered_dots`], for an `a`
-/// zero outside it) or, without one, over every entry ([`dots`]).
+/// `out[c] = a · b_c` for the consecutive columns `b_c` of `b` (`a.len()` entries each), for
+/// an `a` zero outside `support`: four at a time with [`gathered_dots`].
 #[inline(always)]
-fn dots_on<const K: usize>(a: &[f64], b: [&[f64]; K], support: Option<&[usize]>) -> [f64; K] {
-    match support {
-        Some(support) => gathered_dots(a, b, support),
-        None => dots(a, b),
-    }
-}
-
-/// `out[c] = a · b_c` for the consecutive columns `b_c` of `b` (`a.len()` entries each), four
-/// at a time with [`dots_on`].
-#[inline(always)]
-fn dots_with_columns(a: &[f64], b: &[f64], support: Option<&[usize]>, out: &mut [f64]) {
+fn dots_with_columns(a: &[f64], b: &[f64], support: &[usize], out: &mut [f64]) {
     let n = a.len();
     let mut columns = b.chunks_exact(n);
     let mut blocks = out.chunks_exact_mut(4);
     for block in blocks.by_ref() {
         let mut next = || columns.next().unwrap_or(&[]);
-        block.copy_from_slice(&dots_on(a, [next(), next(), next(), next()], support));
+        block.copy_from_slice(&gathered_dots(a, [next(), next(), next(), next()], support));
     }
     for (value, column) in blocks.into_remainder().iter_mut().zip(columns) {
-        *value = dots_on(a, [column], support)[0];
+        *value = gathered_dots(a, [column], support)[0];
     }
 }
 

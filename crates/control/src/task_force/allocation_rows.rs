@@ -196,16 +196,14 @@ fn contact_coupling(
         let contact = &contacts[block.contact];
         let jacobian = (contact.jacobian.as_slice(), contact.x.len());
         let out = &mut out[row0..row0 + block.rows];
+        let support = &block.support;
         match block.rows {
-            6 => out.copy_from_slice(&block_dots::<6>(t, jacobian, block)),
-            3 => out.copy_from_slice(&block_dots::<3>(t, jacobian, block)),
+            6 => out.copy_from_slice(&block_dots::<6>(t, jacobian, block.first, support)),
+            3 => out.copy_from_slice(&block_dots::<3>(t, jacobian, block.first, support)),
+            // Any other block row by row, each row's sum as in a block.
             _ => {
-                out.fill(0.0);
-                for &dof in &block.support {
-                    let column = &jacobian.0[dof * jacobian.1 + block.first..];
-                    for (sum, &j) in out.iter_mut().zip(column) {
-                        *sum += t[dof] * j;
-                    }
+                for (k, entry) in out.iter_mut().enumerate() {
+                    *entry = block_dots::<1>(t, jacobian, block.first + k, support)[0];
                 }
             }
         }
@@ -213,18 +211,19 @@ fn contact_coupling(
     }
 }
 
-/// [`contact_coupling`] of one block of `K` rows, its sums in registers: `[Σ_(i ∈ support)
-/// t_i J_(first + k, i)]_k`, for `J` column-major with `dim` rows.
+/// [`contact_coupling`] of `K` consecutive contact rows from `first`, its sums in registers:
+/// `[Σ_(i ∈ support) t_i J_(first + k, i)]_k`, for `J` column-major with `dim` rows.
 #[inline(always)]
 fn block_dots<const K: usize>(
     t: &[f64],
     (jacobian, dim): (&[f64], usize),
-    block: &ContactBlock,
+    first: usize,
+    support: &[usize],
 ) -> [f64; K] {
     let mut sums = [0.0; K];
-    for &dof in &block.support {
+    for &dof in support {
         let x = t[dof];
-        let column = &jacobian[dof * dim + block.first..][..K];
+        let column = &jacobian[dof * dim + first..][..K];
         for (sum, &j) in sums.iter_mut().zip(column) {
             *sum += x * j;
         }

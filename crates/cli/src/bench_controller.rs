@@ -81,6 +81,15 @@ fn phase_summary(
     serde_json::Value::Object(out)
 }
 
+/// Fails, before any simulation, when `--pinocchio` does not name a file.
+fn check_runnable(binary: &Path) -> Result<(), String> {
+    match std::fs::metadata(binary) {
+        Ok(meta) if meta.is_file() => Ok(()),
+        Ok(_) => Err(format!("--pinocchio {}: not a file", binary.display())),
+        Err(e) => Err(format!("--pinocchio {}: {e}", binary.display())),
+    }
+}
+
 /// `computeAllTerms` median (µs) from the Pinocchio benchmark binary, on a free-flyer URDF.
 fn pinocchio_all_terms_us(binary: &Path, urdf: &Path) -> Result<f64, String> {
     let out = Command::new(binary)
@@ -113,6 +122,9 @@ pub fn run(
     pinocchio: Option<&Path>,
     as_json: bool,
 ) -> Result<String, String> {
+    if let Some(binary) = pinocchio {
+        check_runnable(binary)?;
+    }
     let scenario = WholeBodyScenario::load(path).map_err(|e| e.to_string())?;
     let name = path.display();
     let initial = setup(&scenario).map_err(|e| format!("{name}: {e}"))?;

@@ -553,6 +553,28 @@ fn robustness_needs_a_breaking_ground() {
     );
 }
 
+/// A `--pinocchio` path that is not a file is refused before the scenario is even read (so
+/// before seconds of simulation): one line naming the path, exit 2, nothing on stdout.
+#[test]
+fn bench_refuses_a_missing_pinocchio_binary_first() {
+    for binary in ["no/such/bench", "scenarios"] {
+        let out = saffron(&[
+            "bench",
+            "no/such/scenario.toml",
+            "--pinocchio",
+            &repo(binary),
+        ]);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{binary}: {stderr}");
+        assert_eq!(stderr.lines().count(), 1, "{binary}: {stderr}");
+        assert!(
+            stderr.contains(&format!("--pinocchio {}", repo(binary))),
+            "{stderr}"
+        );
+        assert!(out.stdout.is_empty());
+    }
+}
+
 /// `saffron bench scenarios/NAME --json --rounds 1`, which must succeed, as JSON.
 fn bench_json(name: &str) -> serde_json::Value {
     let out = saffron(&[

@@ -27,7 +27,7 @@ fn bits(v: &DVector<f64>) -> Vec<u64> {
 #[test]
 fn factors_and_solves_as_nalgebra_bit_for_bit() {
     let mut lu = DenseLu::default();
-    for n in [1, 2, 3, 5, 8, 31, 49] {
+    for n in [1, 2, 3, 5, 8, 31, 49, 70] {
         // The leading n × n block of a larger matrix, as the multibody factors it.
         let m = sample(n + 2);
         let reference = LU::new(m.view((0, 0), (n, n)).into_owned());
@@ -42,6 +42,18 @@ fn factors_and_solves_as_nalgebra_bit_for_bit() {
         let (mut x, mut x_ref) = (rhs.clone(), rhs.clone());
         assert_eq!(lu.solve_mut(&mut x), reference.solve_mut(&mut x_ref));
         assert_eq!(bits(&x), bits(&x_ref), "solution, n = {n}");
+        // Several right-hand sides at once, in a view with a row stride.
+        let mut wide = DMatrix::from_fn(2 * n, 3, |i, j| ((i * 3 + j) as f64 * 0.3).sin());
+        let mut wide_ref = wide.clone();
+        let mut every_other = wide.rows_with_step_mut(0, n, 1);
+        assert!(lu.solve_mut(&mut every_other));
+        assert!(reference.solve_mut(&mut wide_ref.rows_with_step_mut(0, n, 1)));
+        let all_bits = |m: &DMatrix<f64>| m.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(
+            all_bits(&wide),
+            all_bits(&wide_ref),
+            "three columns, n = {n}"
+        );
         assert!(
             (lu.matrix() - m.view((0, 0), (n, n))).amax() < 1e-12,
             "n = {n}"

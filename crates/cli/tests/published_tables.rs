@@ -5,7 +5,8 @@
 //! By default a sample: each table's last row (its highest drop, the hardest landing) and its
 //! first trial that does not stand again. `SAFFRON_TABLE_ROWS=all` runs every row, keeps each
 //! finished group under `target/tmp/published_tables/` (an interrupted run resumes there) and
-//! writes the recomputed tables beside them.
+//! writes the recomputed tables beside them. `SAFFRON_TABLES=TEXT` keeps only the tables whose
+//! CSV path contains `TEXT`.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -245,8 +246,12 @@ fn published_robustness_tables_are_what_the_code_computes() {
     let all = std::env::var("SAFFRON_TABLE_ROWS").is_ok_and(|v| v == "all");
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("published_tables");
     std::fs::create_dir_all(&dir).unwrap();
-    let tables = tables();
-    assert!(!tables.is_empty());
+    let only = std::env::var("SAFFRON_TABLES").unwrap_or_default();
+    let tables: Vec<Table> = tables()
+        .into_iter()
+        .filter(|t| t.csv.contains(&only))
+        .collect();
+    assert!(!tables.is_empty(), "no table's CSV path contains {only:?}");
     let mut jobs = Vec::new();
     let mut layouts = Vec::new();
     for table in &tables {

@@ -293,3 +293,20 @@ fn published_robustness_tables_are_what_the_code_computes() {
         moved.join("\n")
     );
 }
+
+/// A per-trial CSV published without its command in the manifest would escape the check.
+#[test]
+fn every_published_robustness_csv_is_in_the_manifest() {
+    let listed: Vec<String> = tables().into_iter().map(|t| t.csv).collect();
+    let docs = std::fs::read_dir(repo("docs")).unwrap();
+    for entry in docs {
+        let name = entry.unwrap().file_name().to_string_lossy().into_owned();
+        if name.starts_with("robustness-") && name.ends_with(".csv") {
+            let csv = format!("docs/{name}");
+            assert!(
+                listed.contains(&csv),
+                "{csv} is not in docs/robustness-tables.toml"
+            );
+        }
+    }
+}

@@ -13,7 +13,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 mod common;
 
-use common::{assert_succeeded, repo, saffron};
+use common::{repo, robustness_csv_rows};
 
 /// One published table: its CSV, the scenario and the extra arguments that computed it.
 struct Table {
@@ -126,28 +126,21 @@ fn scenario_of(table: &Table, dir: &Path) -> PathBuf {
     path
 }
 
-/// Runs the job's trials and returns its CSV rows (without the header).
+/// Runs the job's trials into `out` and returns its CSV rows (without the header).
 fn run(job: &Job, out: &Path) -> Vec<String> {
-    let (trials, first) = (job.first + job.expected.len(), job.first);
     let mut args: Vec<String> = vec![
-        "robustness".into(),
         job.scenario.display().to_string(),
         "--drops".into(),
         job.drop.clone(),
         "--controllers".into(),
         job.controller.clone(),
         "--trials".into(),
-        trials.to_string(),
+        (job.first + job.expected.len()).to_string(),
         "--first-trial".into(),
-        first.to_string(),
-        "--csv".into(),
-        out.display().to_string(),
+        job.first.to_string(),
     ];
     args.extend(job.table.args.iter().cloned());
-    let args: Vec<&str> = args.iter().map(String::as_str).collect();
-    assert_succeeded(&saffron(&args));
-    let text = std::fs::read_to_string(out).unwrap();
-    text.lines().skip(1).map(str::to_owned).collect()
+    robustness_csv_rows(&args, out)
 }
 
 /// The sampled trials of a table: its last row, and its first row that does not stand again.

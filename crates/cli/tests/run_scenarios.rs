@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 mod common;
 
-use common::{assert_succeeded, repo, saffron};
+use common::{assert_succeeded, repo, robustness_csv_rows, saffron};
 
 fn out_dir(name: &str) -> PathBuf {
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
@@ -488,21 +488,14 @@ fn robustness_prints_json_with_wilson_intervals() {
 
 /// The CSV rows (without the header) of `saffron robustness` on the biped with `extra`.
 fn robustness_rows(name: &str, extra: &[&str]) -> Vec<String> {
-    let csv = out_dir(name).join("trials.csv");
     let mut args = vec![
-        "robustness".to_string(),
         repo("scenarios/biped_fall.toml"),
         "--drops=0.2".into(),
         "--controllers=joint-impedance".into(),
         "--duration=2.2".into(),
-        format!("--csv={}", csv.display()),
     ];
     args.extend(extra.iter().map(|a| a.to_string()));
-    let args: Vec<&str> = args.iter().map(String::as_str).collect();
-    let out = saffron(&args);
-    assert_succeeded(&out);
-    let text = std::fs::read_to_string(&csv).unwrap();
-    text.lines().skip(1).map(String::from).collect()
+    robustness_csv_rows(&args, &out_dir(name).join("trials.csv"))
 }
 
 #[test]

@@ -30,3 +30,15 @@ pub fn repo(relative: &str) -> String {
         .display()
         .to_string()
 }
+
+/// Runs `saffron robustness ARGS --csv CSV`, which must succeed, and returns the CSV's rows
+/// without its header.
+pub fn robustness_csv_rows(args: &[String], csv: &Path) -> Vec<String> {
+    let csv_arg = csv.display().to_string();
+    let mut all = vec!["robustness"];
+    all.extend(args.iter().map(String::as_str));
+    all.extend(["--csv", &csv_arg]);
+    assert_succeeded(&saffron(&all));
+    let text = std::fs::read_to_string(csv).unwrap();
+    text.lines().skip(1).map(str::to_owned).collect()
+}

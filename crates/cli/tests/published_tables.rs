@@ -143,15 +143,20 @@ fn run(job: &Job, out: &Path) -> Vec<String> {
     robustness_csv_rows(&args, out)
 }
 
-/// The sampled trials of a table: its last row, and its first row that does not stand again.
-fn sample(groups: &[Group]) -> Vec<(usize, usize)> {
+/// The sampled trials of a table: its last row, and its first row that does not stand again
+/// (`false` in the header's `stands_again` column).
+fn sample(header: &str, groups: &[Group]) -> Vec<(usize, usize)> {
+    let stands_again = header
+        .split(',')
+        .position(|name| name == "stands_again")
+        .expect("a per-trial CSV has a stands_again column");
     let last = groups.len() - 1;
     let mut picks = vec![(last, groups[last].rows.len() - 1)];
     let falls = groups.iter().enumerate().find_map(|(g, group)| {
         let r = group
             .rows
             .iter()
-            .position(|row| row.split(',').nth(3) == Some("false"))?;
+            .position(|row| row.split(',').nth(stands_again) == Some("false"))?;
         Some((g, r))
     });
     picks.extend(falls.filter(|&pick| pick != picks[0]));
@@ -177,7 +182,7 @@ fn jobs_of<'a>(table: &'a Table, dir: &Path, all: bool) -> (Vec<Job<'a>>, String
             .map(|group| job(group, group.first, group.rows.clone()))
             .collect()
     } else {
-        sample(&groups)
+        sample(&header, &groups)
             .into_iter()
             .map(|(g, r)| {
                 job(

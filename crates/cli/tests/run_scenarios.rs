@@ -337,6 +337,14 @@ fn bad_whole_body_scenarios_are_rejected_with_one_line_and_no_output() {
         &["com_stiffness"],
     );
     assert_rejected(
+        "wb_unknown_factorization",
+        &whole_body("", "").replace(
+            "simulator = \"rapier\"",
+            "simulator = \"rapier\"\nfactorization = \"sparse\"",
+        ),
+        &["factorization", "sparse", "tree"],
+    );
+    assert_rejected(
         "wb_unknown_saturation",
         &whole_body("saturation = \"per-limb\"", ""),
         &["saturation", "per-limb", "per-chain"],
@@ -645,4 +653,59 @@ fn controller_bench_splits_a_fall_into_double_support_flight_and_impact() {
         );
         assert_eq!(summary["fastest_round_p99_us"], summary["p99_us"], "{name}");
     }
+}
+
+/// `factorization = "tree"` reaches the simulator: the same fall, with the mass matrices
+/// factored along the tree instead of by dense LU, rounds differently (some recorded value
+/// moves) and agrees to far below what a recorded column resolves.
+#[test]
+fn the_tree_factorization_key_changes_the_rounding_and_nothing_else() {
+    let dir = out_dir("tree_factorization");
+    let run = |factorization: &str| {
+        let scenario = whole_body("", "").replace(
+            "simulator = \"rapier\"",
+            &format!("simulator = \"rapier\"\nfactorization = \"{factorization}\""),
+        );
+        let path = dir.join(format!("{factorization}.toml"));
+        let csv = dir.join(format!("{factorization}.csv"));
+        std::fs::write(&path, scenario).unwrap();
+        assert_succeeded(&saffron(&[
+            "run",
+            path.to_str().unwrap(),
+            "--csv",
+            csv.to_str().unwrap(),
+        ]));
+        let text = std::fs::read_to_string(&csv).unwrap();
+        let header: Vec<String> = text
+            .lines()
+            .next()
+            .unwrap()
+            .split(',')
+            .map(String::from)
+            .collect();
+        let rows: Vec<Vec<String>> = text
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').map(String::from).collect())
+            .collect();
+        (header, rows)
+    };
+    let ((header, dense), (_, tree)) = (run("dense"), run("tree"));
+    assert_eq!(dense.len(), tree.len());
+    let (mut moved, mut largest) = (0, 0.0f64);
+    for (a, b) in dense.iter().zip(&tree) {
+        for ((name, x), y) in header.iter().zip(a).zip(b) {
+            if name == "cycle_us" || x == y {
+                continue;
+            }
+            let (x, y): (f64, f64) = (x.parse().unwrap(), y.parse().unwrap());
+            moved += 1;
+            largest = largest.max((x - y).abs());
+        }
+    }
+    assert!(
+        moved > 0,
+        "no recorded value moved: the key did not reach rapier"
+    );
+    assert!(largest < 1e-9, "largest difference {largest:e}");
 }

@@ -2,6 +2,7 @@
 //! checks every kind shares (positive numbers, the step count, rapier's substeps, TOML errors
 //! as one line naming the file and the line).
 
+use saffron_sim::rapier::MassFactorization;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 use thiserror::Error;
@@ -193,6 +194,22 @@ pub(crate) fn rapier_substeps(
         Some(n) => Err(error(format!(
             "substeps = {n} must be an integer from 1 to {MAX_SUBSTEPS}"
         ))),
+    }
+}
+
+/// The `factorization` key: how rapier factors the multibody's mass matrices, `"dense"` (the
+/// default, rapier's LU) or `"tree"` (the tree-sparse elimination).
+pub(crate) fn mass_factorization(
+    path: &Path,
+    factorization: Option<&str>,
+) -> Result<MassFactorization, ScenarioError> {
+    match factorization {
+        None | Some("dense") => Ok(MassFactorization::Dense),
+        Some("tree") => Ok(MassFactorization::Tree),
+        Some(other) => Err(ScenarioError {
+            path: path.into(),
+            message: format!("factorization = \"{other}\" must be \"dense\" or \"tree\""),
+        }),
     }
 }
 

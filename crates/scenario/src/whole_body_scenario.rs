@@ -8,6 +8,7 @@
 //! root = "free-flyer"
 //! simulator = "rapier"
 //! substeps = 4                          # rapier substeps per step (default 4, rapier's own)
+//! factorization = "dense"                # or "tree": how rapier factors the mass matrices
 //! duration = 4.0
 //! dt = 0.001
 //! [robot]
@@ -48,12 +49,13 @@
 //! ```
 
 use crate::file::{
-    check_steps, expect_kind, positive, rapier_substeps, read, toml_error, urdf_path,
-    ScenarioError, ScenarioKind,
+    check_steps, expect_kind, mass_factorization, positive, rapier_substeps, read, toml_error,
+    urdf_path, ScenarioError, ScenarioKind,
 };
 use crate::loop_controller::ControllerKind;
 use saffron_control::whole_body::{SamplingDesign, WholeBodyConfig, WholeBodyGains};
 use saffron_control::{ContactConstraints, Feedback, Saturation};
+use saffron_sim::rapier::MassFactorization;
 use serde::de::IgnoredAny;
 use serde::Deserialize;
 use std::collections::BTreeMap;
@@ -71,6 +73,7 @@ struct File {
     #[serde(default = "rapier")]
     simulator: String,
     substeps: Option<i64>,
+    factorization: Option<String>,
     duration: f64,
     #[serde(default = "default_dt")]
     dt: f64,
@@ -225,6 +228,8 @@ pub struct WholeBodyScenario {
     pub dt: f64,
     /// Rapier substeps per step.
     pub substeps: usize,
+    /// How rapier factors the multibody's mass matrices (`"dense"`, the default, or `"tree"`).
+    pub factorization: MassFactorization,
     pub feet: Vec<String>,
     pub sole: Sole,
     /// Sole centre in each foot frame, m (zero when the foot frames are at the soles).
@@ -386,6 +391,7 @@ impl WholeBodyScenario {
             duration,
             dt,
             substeps: rapier_substeps(path, true, file.substeps)?,
+            factorization: mass_factorization(path, file.factorization.as_deref())?,
             feet: file.robot.feet,
             sole,
             sole_offset: file.robot.sole_offset,

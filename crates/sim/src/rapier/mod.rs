@@ -115,7 +115,9 @@ pub use meshes::{
     MeshError,
 };
 pub use multibody::mass_properties;
-pub use options::{GroundSpec, RapierOptions, DEFAULT_DT, DEFAULT_FRICTION, DEFAULT_SUBSTEPS};
+pub use options::{
+    GroundSpec, MassFactorization, RapierOptions, DEFAULT_DT, DEFAULT_FRICTION, DEFAULT_SUBSTEPS,
+};
 pub use shapes::{collision_shapes_from_urdf, collision_shapes_from_urdf_str, ContactShape, Shape};
 pub use step::StepTimings;
 pub use torques::{TorqueMechanism, TORQUE_SPRING_STIFFNESS};
@@ -176,7 +178,7 @@ impl RapierSim {
         check_contact_shapes(&options.contact_shapes, model.njoints())?;
         let mut world = empty_world(options);
         let offsets = FrameOffsets::of(model);
-        let articulated = multibody::build(&mut world, model, &offsets)?;
+        let articulated = multibody::build(&mut world, model, &offsets, options.factorization)?;
         let contact_bodies = insert_contact_shapes(
             &mut world,
             &options.contact_shapes,

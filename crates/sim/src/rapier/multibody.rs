@@ -4,7 +4,7 @@
 //! floating root*).
 
 use super::convert::{quat_to_glam, se3_to_pose, to_glam};
-use super::RapierError;
+use super::{MassFactorization, RapierError};
 use nalgebra::{Matrix3, Rotation3, Unit, UnitQuaternion, Vector3};
 use rapier3d_f64::prelude::{
     GenericJointBuilder, JointAxesMask, MassProperties, Multibody, MultibodyIndex,
@@ -99,12 +99,18 @@ pub(super) fn build(
     world: &mut PhysicsWorld,
     model: &Model,
     offsets: &FrameOffsets,
+    factorization: MassFactorization,
 ) -> Result<Articulated, RapierError> {
     let (bodies, local_com) = insert_bodies(world, model, offsets);
     insert_joints(world, model, &bodies, offsets)?;
     let articulation = articulation(world, model, &bodies);
     let dofs = match articulation {
-        Articulation::Multibody { index, .. } => settle_multibody(world, model, &bodies, index)?,
+        Articulation::Multibody { index, .. } => {
+            let dofs = settle_multibody(world, model, &bodies, index)?;
+            multibody_mut(&mut world.multibody_joints, index)
+                .set_tree_factorization(factorization == MassFactorization::Tree);
+            dofs
+        }
         _ => Vec::new(),
     };
     Ok(Articulated {

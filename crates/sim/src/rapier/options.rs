@@ -45,6 +45,21 @@ pub struct RapierOptions {
     /// Rapier substeps per step (its `num_solver_iterations`), ≥ 1.
     pub substeps: usize,
     pub torque_mechanism: TorqueMechanism,
+    /// How the multibody's mass matrices are factored at each substep.
+    pub factorization: MassFactorization,
+}
+
+/// How rapier's multibody factors its two mass matrices (the plain one and the linearly
+/// implicit integrator's) at each substep.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum MassFactorization {
+    /// Rapier's own: dense LU with partial pivoting, `O(nv³)` (the published tables' setting).
+    #[default]
+    Dense,
+    /// Elimination with the tree's sparsity, leaves first, without pivoting or fill-in:
+    /// `O(Σ depth²)`. The same system solved; the trajectories agree with `Dense` to rounding,
+    /// not bit for bit (`vendor/rapier3d-f64/SAFFRON.md`).
+    Tree,
 }
 
 impl Default for RapierOptions {
@@ -58,6 +73,7 @@ impl Default for RapierOptions {
             contact_shapes: Vec::new(),
             substeps: DEFAULT_SUBSTEPS,
             torque_mechanism: TorqueMechanism::default(),
+            factorization: MassFactorization::default(),
         }
     }
 }

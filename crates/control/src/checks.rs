@@ -5,6 +5,7 @@
 
 use crate::error::ControlError;
 use saffron_multibody::{Data, Model};
+use saffron_tasks::mptc::all_finite;
 use saffron_tasks::{Task, TaskGains, TaskReference};
 
 /// `model` has the `nv` the controller's buffers were sized for, `data` was built for
@@ -44,6 +45,9 @@ pub(crate) fn check_finite_inputs(
     task_name: impl Fn(usize) -> String,
 ) -> Result<(), ControlError> {
     let first_bad = |name: &str, values: &[f64]| {
+        if all_finite(values) {
+            return None;
+        }
         values
             .iter()
             .position(|value| !value.is_finite())
@@ -96,6 +100,9 @@ pub(crate) fn check_task_gains(
                     expected: task.dim(),
                     got: values.len(),
                 });
+            }
+            if all_finite(values.as_slice()) {
+                continue;
             }
             if let Some(row) = values.iter().position(|g| !g.is_finite()) {
                 return Err(ControlError::NonFiniteGain {

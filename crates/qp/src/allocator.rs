@@ -196,7 +196,9 @@ impl Allocator {
             );
         } else {
             self.ensure_hessian(data);
-            self.factor.copy_from(&self.hess);
+            self.factor
+                .as_mut_slice()
+                .copy_from_slice(self.hess.as_slice());
             if !cholesky_in_place(&mut self.factor) {
                 return false;
             }

@@ -112,13 +112,8 @@ impl QpData {
     /// Whether the values are admissible: A, b, G, C, c finite; w finite and ≥ 0; ε finite and
     /// ≥ 0; h, lower, upper not NaN.
     pub fn is_valid(&self) -> bool {
-        // Eight entries per test, without early exit inside a block, so that it vectorizes.
-        let all = |s: &[f64], holds: fn(f64) -> bool| {
-            s.chunks(8)
-                .all(|block| block.iter().fold(true, |ok, &x| ok & holds(x)))
-        };
-        let finite = |s: &[f64]| all(s, f64::is_finite);
-        let not_nan = |s: &[f64]| all(s, |x| !x.is_nan());
+        let finite = |s: &[f64]| none_of(s, |bits| bits & EXPONENT == EXPONENT);
+        let not_nan = |s: &[f64]| none_of(s, |bits| bits & !SIGN > EXPONENT);
         finite(self.a.as_slice())
             && finite(self.b.as_slice())
             && self.weights.iter().all(|w| w.is_finite() && *w >= 0.0)
@@ -218,4 +213,63 @@ pub(crate) fn row_dot(mat: &DMatrix<f64>, i: usize, u: &DVector<f64>) -> f64 {
         s += mat[(i, j)] * u[j];
     }
     s
+}
+
+/// The exponent bits of an `f64`: all set for ±∞ and NaN, which a NaN's mantissa tells apart.
+const EXPONENT: u64 = 0x7ff0_0000_0000_0000;
+/// The sign bit of an `f64`.
+const SIGN: u64 = 0x8000_0000_0000_0000;
+
+/// Whether no entry's bit pattern satisfies `bad`: eight entries per test, without an early
+/// exit inside a block and on integers, so that it vectorizes.
+#[inline(always)]
+fn none_of(s: &[f64], bad: impl Fn(u64) -> bool + Copy) -> bool {
+    let blocks = s.chunks_exact(8);
+    let rest = blocks.remainder();
+    blocks
+        .map(|block| block.iter().fold(false, |any, x| any | bad(x.to_bits())))
+        .chain(std::iter::once(rest.iter().any(|x| bad(x.to_bits()))))
+        .all(|any| !any)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `is_valid` on every special value, in every position of a block of eight and of the
+    /// remainder, against its definition written with `f64::is_finite` and `f64::is_nan`.
+    #[test]
+    fn validity_tests_every_entry_as_its_definition_says() {
+        let shape = QpShape {
+            n: 5,
+            m: 11,
+            inequalities: 3,
+            cones: 1,
+            bounds: true,
+        };
+        let specials = [
+            0.0,
+            -0.0,
+            1.5,
+            f64::MAX,
+            f64::MIN_POSITIVE / 2.0,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+            -f64::NAN,
+        ];
+        for &value in &specials {
+            for entry in 0..55 {
+                let mut data = QpData::new(&shape);
+                data.a.as_mut_slice()[entry] = value;
+                assert_eq!(data.is_valid(), value.is_finite(), "A[{entry}] = {value}");
+                let mut data = QpData::new(&shape);
+                data.h[entry % 3] = value;
+                assert_eq!(data.is_valid(), !value.is_nan(), "h = {value}");
+                let mut data = QpData::new(&shape);
+                data.upper[entry % 5] = value;
+                assert_eq!(data.is_valid(), !value.is_nan(), "upper = {value}");
+            }
+        }
+    }
 }

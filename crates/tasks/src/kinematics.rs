@@ -1,6 +1,6 @@
 //! Task coordinates `x`, Jacobian `J`, velocity `J v` and bias `J̇ v` at one state (Sec. IV).
 
-use crate::state::TaskState;
+use crate::state::{support_runs, TaskState};
 use crate::task::{Task, TaskKind};
 use nalgebra::{DMatrix, DVector, Dyn, Matrix, RawStorage, Vector3, Vector6, U3};
 use saffron_multibody::{self as mb, Data, Model, Pass};
@@ -59,11 +59,43 @@ impl Task {
                 }
             }
         }
-        // ẋ = J v, each row over its support (the other entries of the row are zero).
-        for (r, support) in state.supports.iter().enumerate() {
-            state.xdot[r] = support.iter().map(|&c| state.jacobian[(r, c)] * v[c]).sum();
+        // ẋ = J v, each row over its support (the other entries of the row are zero), the rows
+        // of one support together: at each DoF their entries are contiguous in `J`.
+        let (n, jacobian) = (state.x.len(), state.jacobian.as_slice());
+        for (first, rows) in support_runs(&state.supports) {
+            let support = &state.supports[first];
+            let xdot = &mut state.xdot.as_mut_slice()[first..first + rows];
+            match rows {
+                6 => xdot.copy_from_slice(&rows_times_v::<6>(jacobian, n, first, support, v)),
+                3 => xdot.copy_from_slice(&rows_times_v::<3>(jacobian, n, first, support, v)),
+                _ => {
+                    for (k, entry) in xdot.iter_mut().enumerate() {
+                        *entry = rows_times_v::<1>(jacobian, n, first + k, support, v)[0];
+                    }
+                }
+            }
         }
     }
+}
+
+/// Rows `first..first + K` of `J v` (`J` column-major with `n` rows) over their common
+/// `support`, each summed in DoF order from `−0.0`, as [`Iterator::sum`] sums.
+#[inline(always)]
+fn rows_times_v<const K: usize>(
+    jacobian: &[f64],
+    n: usize,
+    first: usize,
+    support: &[usize],
+    v: &[f64],
+) -> [f64; K] {
+    let mut sums = [-0.0; K];
+    for &c in support {
+        let column = &jacobian[c * n + first..][..K];
+        for (sum, &entry) in sums.iter_mut().zip(column) {
+            *sum += entry * v[c];
+        }
+    }
+    sums
 }
 
 /// Adds `sign ×` the kept `axes` of a 3D point, its 3×nv Jacobian and its bias acceleration
@@ -232,8 +264,11 @@ fn add_frame_motion(model: &Model, data: &Data, frame: usize, row0: usize, state
     for r in 0..6 {
         x[row0 + r] = if r < 3 { p[r] } else { 0.0 };
         bias[row0 + r] = a[r];
-        for c in 0..frame_jacobian.ncols() {
-            jacobian[(row0 + r, c)] = frame_jacobian[(r, c)];
-        }
+    }
+    // Column c of the frame Jacobian is rows row0..row0 + 6 of the task Jacobian's column c.
+    let dim = jacobian.nrows();
+    let columns = jacobian.as_mut_slice().chunks_exact_mut(dim);
+    for (column, frame_column) in columns.zip(frame_jacobian.as_slice().chunks_exact(6)) {
+        column[row0..row0 + 6].copy_from_slice(frame_column);
     }
 }

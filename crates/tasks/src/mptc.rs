@@ -44,7 +44,7 @@ impl TaskReference {
     pub fn is_finite(&self) -> bool {
         [&self.x, &self.xdot, &self.xddot]
             .iter()
-            .all(|part| part.iter().all(|value| value.is_finite()))
+            .all(|part| all_finite(part.as_slice()))
     }
 
     /// A constant reference (regulation).
@@ -54,6 +54,36 @@ impl TaskReference {
             x,
             xdot: DVector::zeros(n),
             xddot: DVector::zeros(n),
+        }
+    }
+}
+
+/// Whether every value is finite, tested eight at a time without an early exit inside a block
+/// so that the test vectorizes (a control cycle checks some hundreds of inputs).
+pub fn all_finite(values: &[f64]) -> bool {
+    let blocks = values.chunks_exact(8);
+    let rest = blocks.remainder();
+    blocks
+        .into_iter()
+        .all(|block| block.iter().fold(true, |finite, x| finite & x.is_finite()))
+        && rest.iter().all(|x| x.is_finite())
+}
+
+/// `dst ← srcᵀ` (`dst` already `src.ncols() × src.nrows()`), four columns of `src` per pass:
+/// each pass reads them in step and writes four contiguous entries of every column of `dst`.
+pub fn transpose_into(src: &DMatrix<f64>, dst: &mut DMatrix<f64>) {
+    let (rows, cols) = src.shape();
+    let (s, d) = (src.as_slice(), dst.as_mut_slice());
+    let full = cols - cols % 4;
+    for j in (0..full).step_by(4) {
+        let [c0, c1, c2, c3] = [j, j + 1, j + 2, j + 3].map(|c| &s[c * rows..(c + 1) * rows]);
+        for (i, (((&a, &b), &c), &e)) in c0.iter().zip(c1).zip(c2).zip(c3).enumerate() {
+            d[i * cols + j..i * cols + j + 4].copy_from_slice(&[a, b, c, e]);
+        }
+    }
+    for j in full..cols {
+        for (i, &value) in s[j * rows..(j + 1) * rows].iter().enumerate() {
+            d[i * cols + j] = value;
         }
     }
 }
@@ -113,7 +143,7 @@ pub fn update_task_dynamics(
     }
     let (n, nv) = (state.x.len(), model.nv());
     // Jᵀ, then M⁻¹ Jᵀ column by column (the sparse factorization of M).
-    state.jacobian_t.tr_copy_from(&state.jacobian);
+    transpose_into(&state.jacobian, &mut state.jacobian_t);
     state
         .minv_jt
         .as_mut_slice()
@@ -467,5 +497,30 @@ mod tests {
         assert!((&original * &a - DMatrix::identity(3, 3)).amax() < 1e-14);
         let mut singular = DMatrix::from_row_slice(2, 2, &[1.0, 1.0, 1.0, 1.0]);
         assert!(!invert_spd_in_place(&mut singular));
+    }
+
+    #[test]
+    fn transpose_into_is_the_transpose() {
+        for (rows, cols) in [(1, 1), (43, 55), (3, 49), (6, 4), (12, 9), (7, 0)] {
+            let src = DMatrix::from_fn(rows, cols, |i, j| (i * 31 + j) as f64 - 0.5);
+            let mut dst = DMatrix::from_element(cols, rows, f64::NAN);
+            transpose_into(&src, &mut dst);
+            assert_eq!(dst, src.transpose(), "{rows} × {cols}");
+        }
+    }
+
+    #[test]
+    fn all_finite_finds_a_non_finite_value_anywhere() {
+        for len in [0, 1, 7, 8, 9, 16, 43] {
+            let mut values = vec![1.0; len];
+            assert!(all_finite(&values));
+            for i in 0..len {
+                for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                    values[i] = bad;
+                    assert!(!all_finite(&values), "{bad} at {i} of {len}");
+                }
+                values[i] = 1.0;
+            }
+        }
     }
 }

@@ -34,7 +34,8 @@ use saffron_multibody::compute_all_terms;
 use saffron_multibody::{Data, JointKind, Model};
 use saffron_qp::{Allocator, QpData, QpSettings, QpShape, QpStatus};
 use saffron_tasks::mptc::{
-    desired_task_force, feedback_task_force, feedforward_task_force, lyapunov, update_task_dynamics,
+    desired_task_force, feedback_task_force, feedforward_task_force, lyapunov, transpose_into,
+    update_task_dynamics,
 };
 use saffron_tasks::{Task, TaskGains, TaskReference, TaskState};
 use std::time::Instant;
@@ -425,8 +426,10 @@ impl TaskForceController {
                 feedback_task_force(state, gains, &references[index], feedback);
                 if !self.consistent.applies_to(index) {
                     state.jacobian_tr_mul(feedback, &mut self.generalized);
-                    for (i, &dof) in self.actuated.iter().enumerate() {
-                        self.feedback_torque[i] += self.generalized[dof];
+                    let generalized = self.generalized.as_slice();
+                    for (torque, &dof) in self.feedback_torque.iter_mut().zip(self.actuated.iter())
+                    {
+                        *torque += generalized[dof];
                     }
                 }
             } else {
@@ -499,7 +502,7 @@ impl TaskForceController {
     /// The allocation QP: `min Σ w ‖A u − (f_des − c)‖² + ε ‖u‖²` under the constraints; its
     /// closed-form optimum when that is feasible (exact), clarabel otherwise.
     fn solve(&mut self) -> Result<(), ControlError> {
-        self.qp_data.a.tr_copy_from(&self.a_t);
+        transpose_into(&self.a_t, &mut self.qp_data.a);
         self.qp_data.b.copy_from(&self.desired);
         self.qp_data.b -= &self.c;
         let (u, status) = self.qp.solve(&self.qp_data);

@@ -1,6 +1,8 @@
 //! Criterion benchmark of one rapier step of the project's 31-DoF biped standing under
 //! whole-body RCF (`scenarios/biped_sine.toml`: both soles on the ground, CoM sine 3 cm at
-//! 0.5 Hz), with rapier's default 4 substeps and with 1. Only `RapierSim::step` (torques in,
+//! 0.5 Hz), with rapier's default 4 substeps and with 1, the mass matrices factored by dense LU
+//! (the default) and along the kinematic tree (`factorization = "tree"`). Only
+//! `RapierSim::step` (torques in,
 //! rapier's step, state and contacts out) is timed; the controller runs between steps, untimed.
 //! `cargo bench --bench simulator`. The open-loop real-time factor (a PD, also the G1) is
 //! `cargo run -p saffron-sim --release --example rapier_humanoid_rtf`.
@@ -11,13 +13,21 @@ use saffron::control::whole_body::WholeBodyKind;
 use saffron::multibody::Data;
 use saffron::scenario::whole_body_run::{com_offset, setup};
 use saffron::scenario::whole_body_scenario::WholeBodyScenario;
+use saffron::sim::rapier::MassFactorization;
 use std::time::{Duration, Instant};
 
 fn rapier_steps(c: &mut Criterion) {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/biped_sine.toml");
     let mut scenario = WholeBodyScenario::load(&path).expect("scenario loads");
-    for substeps in [4, 1] {
+    let cases = [
+        (4, MassFactorization::Dense, ""),
+        (1, MassFactorization::Dense, ""),
+        (4, MassFactorization::Tree, "_tree_factorization"),
+        (1, MassFactorization::Tree, "_tree_factorization"),
+    ];
+    for (substeps, factorization, name) in cases {
         scenario.substeps = substeps;
+        scenario.factorization = factorization;
         let initial = setup(&scenario).expect("scenario sets up");
         let model = &initial.model;
         let mut data = Data::new(model);
@@ -28,7 +38,7 @@ fn rapier_steps(c: &mut Criterion) {
         let actuated = actuated_dofs(model);
         let mut tau = vec![0.0; model.nv()];
         c.bench_function(
-            &format!("biped_standing_rapier_step_{substeps}_substeps"),
+            &format!("biped_standing_rapier_step_{substeps}_substeps{name}"),
             |b| {
                 b.iter_custom(|steps| {
                     let mut stepping = Duration::ZERO;

@@ -239,6 +239,7 @@ pub fn run(
         "cycle_by_phase": phase_summary(&by_phase, &fastest_by_phase, round2),
         "simulation": {
             "substeps": scenario.substeps,
+            "factorization": scenario.factorization.name(),
             "rapier_step_median_us": sim_median,
             "rapier_step_p99_us": round2(quantile(&sim_steps, 0.99)),
             "closed_loop_real_time_factor": round2(run.real_time_factor(scenario.dt)),
@@ -283,8 +284,9 @@ pub fn run(
         paths[0], paths[1], paths[2]
     );
     text += &format!(
-        "simulation (the scenario's run): rapier step median {sim_median} µs with {} substeps, closed loop {:.2}× real time",
+        "simulation (the scenario's run): rapier step median {sim_median} µs with {} substeps ({} factorization), closed loop {:.2}× real time",
         scenario.substeps,
+        scenario.factorization.name(),
         run.real_time_factor(scenario.dt)
     );
     if let Some(p) = pinocchio_us {

@@ -328,8 +328,9 @@ fn whole_body_summary(scenario: &WholeBodyScenario, run: &WholeBodyRun) -> Strin
     if let (Some(cycle), Some(step)) = (median(|r| r.cycle_us), median(|r| r.sim_us)) {
         let _ = writeln!(
             text,
-            "controller cycle median {cycle:.1} µs, rapier step median {step:.1} µs ({} substeps): closed loop {:.2}× real time",
+            "controller cycle median {cycle:.1} µs, rapier step median {step:.1} µs ({} substeps, {} factorization): closed loop {:.2}× real time",
             scenario.substeps,
+            scenario.factorization.name(),
             run.real_time_factor(scenario.dt)
         );
     }

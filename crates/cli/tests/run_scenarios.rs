@@ -621,6 +621,7 @@ fn controller_bench_reports_cycle_times_and_paths_as_json() {
     assert_eq!(total, 4001);
     let sim = &v["simulation"];
     assert_eq!(sim["substeps"], 4, "{sim}");
+    assert_eq!(sim["factorization"], "dense", "{sim}");
     let step = sim["rapier_step_median_us"].as_f64().unwrap();
     assert!(
         step > 0.0 && sim["rapier_step_p99_us"].as_f64().unwrap() >= step,

@@ -203,14 +203,13 @@ pub(crate) fn mass_factorization(
     path: &Path,
     factorization: Option<&str>,
 ) -> Result<MassFactorization, ScenarioError> {
-    match factorization {
-        None | Some("dense") => Ok(MassFactorization::Dense),
-        Some("tree") => Ok(MassFactorization::Tree),
-        Some(other) => Err(ScenarioError {
-            path: path.into(),
-            message: format!("factorization = \"{other}\" must be \"dense\" or \"tree\""),
-        }),
-    }
+    let Some(name) = factorization else {
+        return Ok(MassFactorization::default());
+    };
+    MassFactorization::from_name(name).ok_or_else(|| ScenarioError {
+        path: path.into(),
+        message: format!("factorization = \"{name}\" must be \"dense\" or \"tree\""),
+    })
 }
 
 /// Line number (1-based) of a byte offset.

@@ -62,6 +62,25 @@ pub enum MassFactorization {
     Tree,
 }
 
+impl MassFactorization {
+    /// The name of the factorization in scenario files: `"dense"` or `"tree"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            MassFactorization::Dense => "dense",
+            MassFactorization::Tree => "tree",
+        }
+    }
+
+    /// The factorization of that name ([`Self::name`]), if any.
+    pub fn from_name(name: &str) -> Option<MassFactorization> {
+        match name {
+            "dense" => Some(MassFactorization::Dense),
+            "tree" => Some(MassFactorization::Tree),
+            _ => None,
+        }
+    }
+}
+
 impl Default for RapierOptions {
     /// 1 ms steps, 4 substeps, gravity `−9.81 ẑ`, friction 0.8, an unbreakable ground, no shapes.
     fn default() -> Self {

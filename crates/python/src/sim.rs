@@ -16,7 +16,7 @@ use saffron_scenario::saff_run::run_saff;
 use saffron_scenario::whole_body_run::{run_whole_body_with, setup};
 use saffron_scenario::whole_body_scenario::WholeBodyScenario;
 use saffron_scenario::Scenario;
-use saffron_sim::rapier::{link_shapes_from_urdf, LinkShapeOptions, RapierSim};
+use saffron_sim::rapier::{link_shapes_from_urdf, LinkShapeOptions, MassFactorization, RapierSim};
 use saffron_sim::standing::{stand_on_ground, standing_simulator, StandingOptions};
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -40,9 +40,10 @@ impl PySimulator {
     /// the first foot, at rest), with a sole box `(length, width)` × 2 cm under each foot
     /// frame. `ground_breaks_at` (s) and `ground_drop` (m): the ground breaks away then onto
     /// a lower ground; `collision_shapes`: also let the URDF's collision shapes (and meshes
-    /// found) touch the ground.
+    /// found) touch the ground; `factorization`: how rapier factors the mass matrices,
+    /// `"dense"` (its LU) or `"tree"` (along the kinematic tree, a few per cent faster).
     #[new]
-    #[pyo3(signature = (model, feet, sole, q = None, v = None, dt = 0.001, friction = 0.8, substeps = 4, ground_breaks_at = None, ground_drop = 0.0, collision_shapes = false))]
+    #[pyo3(signature = (model, feet, sole, q = None, v = None, dt = 0.001, friction = 0.8, substeps = 4, ground_breaks_at = None, ground_drop = 0.0, collision_shapes = false, factorization = "dense"))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         model: &PyModel,
@@ -56,6 +57,7 @@ impl PySimulator {
         ground_breaks_at: Option<f64>,
         ground_drop: f64,
         collision_shapes: bool,
+        factorization: &str,
     ) -> PyResult<PySimulator> {
         let shared = Arc::clone(&model.model);
         if feet.is_empty() {
@@ -66,6 +68,11 @@ impl PySimulator {
         options.dt = dt;
         options.friction = friction;
         options.substeps = substeps;
+        options.factorization = MassFactorization::from_name(factorization).ok_or_else(|| {
+            model.named(format!(
+                "factorization = '{factorization}': must be 'dense' or 'tree'"
+            ))
+        })?;
         options.ground = ground_breaks_at.map(|t| (t, ground_drop));
         let foot_bodies = feet
             .iter()

@@ -321,6 +321,21 @@ def test_the_ground_breaks_away_at_the_given_time():
         sim.step([0.0, 0.0])
 
 
+def test_the_tree_factorization_follows_the_dense_simulation():
+    runs = []
+    for factorization in ["dense", "tree"]:
+        m, q0, c = biped_controller()
+        sim = saffron.Simulator(m, feet=FEET, sole=SOLE, q=q0, factorization=factorization)
+        for _ in range(200):
+            sim.step(c.compute(sim.q, sim.v))
+        runs.append(sim.q.copy())
+    dense, tree = runs
+    assert not np.array_equal(dense, tree), "the factorization did not reach rapier"
+    assert np.max(np.abs(dense - tree)) < 1e-9
+    with pytest.raises(ValueError, match="factorization = 'sparse': must be 'dense' or 'tree'"):
+        saffron.Simulator(m, feet=FEET, sole=SOLE, factorization="sparse")
+
+
 def cli_csv(*args):
     out = subprocess.run([str(CLI), *args], cwd=REPO, capture_output=True, text=True)
     assert out.returncode == 0, out.stderr

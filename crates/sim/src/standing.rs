@@ -2,7 +2,9 @@
 //! same sole boxes, ground and options as a whole-body scenario builds, from a model and the
 //! names of its feet instead of a scenario file.
 
-use crate::rapier::{ContactShape, GroundSpec, RapierError, RapierOptions, RapierSim};
+use crate::rapier::{
+    ContactShape, GroundSpec, MassFactorization, RapierError, RapierOptions, RapierSim,
+};
 use nalgebra::{DVector, Matrix3, UnitQuaternion, Vector3};
 use saffron_multibody::configuration::free_flyer_rotation;
 use saffron_multibody::{self as mb, Data, Model};
@@ -23,6 +25,8 @@ pub struct StandingOptions {
     pub friction: f64,
     /// Rapier substeps per step.
     pub substeps: usize,
+    /// How rapier factors the multibody's mass matrices.
+    pub factorization: MassFactorization,
     /// `(breaks_at, drop)`: the ground breaks away at `breaks_at` s onto a lower ground
     /// `drop` m below; `None`: it never breaks.
     pub ground: Option<(f64, f64)>,
@@ -39,6 +43,7 @@ impl StandingOptions {
             dt: 1e-3,
             friction: 0.8,
             substeps: 4,
+            factorization: MassFactorization::Dense,
             ground: None,
             extra_shapes: Vec::new(),
         }
@@ -169,13 +174,16 @@ pub fn standing_simulator(
 ) -> Result<RapierSim, RapierError> {
     let mut contact_shapes = sole_shapes(model, &options.feet, options.sole)?;
     contact_shapes.extend(options.extra_shapes.iter().cloned());
-    let rapier = ground_options(
-        options.dt,
-        options.friction,
-        options.substeps,
-        options.ground,
-        contact_shapes,
-    );
+    let rapier = RapierOptions {
+        factorization: options.factorization,
+        ..ground_options(
+            options.dt,
+            options.friction,
+            options.substeps,
+            options.ground,
+            contact_shapes,
+        )
+    };
     let mut sim = RapierSim::new(model, &rapier)?;
     sim.set_state(q, v)?;
     Ok(sim)

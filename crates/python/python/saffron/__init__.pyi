@@ -297,6 +297,7 @@ class Simulator:
         ground_breaks_at: Optional[float] = None,
         ground_drop: float = 0.0,
         collision_shapes: bool = False,
+        factorization: str = "dense",
     ) -> Simulator: ...
     def step(self, tau: Optional[_ArrayLike] = None) -> None:
         """One step under ``tau``: nv generalized forces or one per actuated DoF."""

@@ -17,7 +17,8 @@ use saffron_sim::rapier::{
 
 const BIPED: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../models/biped.urdf");
 
-/// A tree of 12 DoFs: a 3-DoF root, two branches of 3 and one of 3 off the second branch.
+/// A tree of 12 DoFs: a 3-DoF root chain 0–2, a branch 3–5 and a branch 6–7 off it, and off 7
+/// the branches {8} and {9–11}.
 fn parents() -> Vec<Option<usize>> {
     vec![
         None,
@@ -102,8 +103,19 @@ fn a_matrix_off_the_tree_pattern_goes_to_the_dense_lu() {
     // A parent that is not smaller than its child is not a tree either.
     let mut wrong = parents.clone();
     wrong[3] = Some(4);
-    lu.factor(&tree_matrix(&parents), n, Some(&wrong));
+    let m = tree_matrix(&parents);
+    lu.factor(&m, n, Some(&wrong));
     assert!(!lu.is_tree());
+    let mut x = DVector::from_element(n, 1.0);
+    assert!(lu.solve_mut(&mut x));
+    let block = m.view((0, 0), (n, n)).into_owned();
+    assert!((&block * &x - DVector::from_element(n, 1.0)).abs().max() < 1e-13);
+    // The right tree again afterwards.
+    lu.factor(&m, n, Some(&parents));
+    assert!(lu.is_tree());
+    // No DoF at all.
+    lu.factor(&DMatrix::zeros(0, 0), 0, Some(&[]));
+    assert!(lu.solve_mut(&mut DVector::zeros(0)));
 }
 
 fn uses_tree(sim: &RapierSim) -> bool {

@@ -73,6 +73,11 @@ pub fn all_finite(values: &[f64]) -> bool {
 /// each pass reads them in step and writes four contiguous entries of every column of `dst`.
 pub fn transpose_into(src: &DMatrix<f64>, dst: &mut DMatrix<f64>) {
     let (rows, cols) = src.shape();
+    assert_eq!(
+        dst.shape(),
+        (cols, rows),
+        "transpose_into: dst is not src's transpose shape"
+    );
     let (s, d) = (src.as_slice(), dst.as_mut_slice());
     let full = cols - cols % 4;
     for j in (0..full).step_by(4) {

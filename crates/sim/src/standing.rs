@@ -144,11 +144,13 @@ pub fn place_soles_on_ground(model: &Model, q: &mut DVector<f64>, stance: usize)
 
 /// Rapier's options for `contact_shapes` on a ground that breaks away at `ground =
 /// (breaks_at, drop)` onto a lower ground `drop` m below (`None`: never), with step `dt`,
-/// Coulomb `friction` and `substeps` per step; everything else rapier's default.
+/// Coulomb `friction`, `substeps` per step and the mass matrices' `factorization`; everything
+/// else rapier's default.
 pub fn ground_options(
     dt: f64,
     friction: f64,
     substeps: usize,
+    factorization: MassFactorization,
     ground: Option<(f64, f64)>,
     contact_shapes: Vec<ContactShape>,
 ) -> RapierOptions {
@@ -161,6 +163,7 @@ pub fn ground_options(
         }),
         contact_shapes,
         substeps,
+        factorization,
         ..RapierOptions::default()
     }
 }
@@ -174,16 +177,14 @@ pub fn standing_simulator(
 ) -> Result<RapierSim, RapierError> {
     let mut contact_shapes = sole_shapes(model, &options.feet, options.sole)?;
     contact_shapes.extend(options.extra_shapes.iter().cloned());
-    let rapier = RapierOptions {
-        factorization: options.factorization,
-        ..ground_options(
-            options.dt,
-            options.friction,
-            options.substeps,
-            options.ground,
-            contact_shapes,
-        )
-    };
+    let rapier = ground_options(
+        options.dt,
+        options.friction,
+        options.substeps,
+        options.factorization,
+        options.ground,
+        contact_shapes,
+    );
     let mut sim = RapierSim::new(model, &rapier)?;
     sim.set_state(q, v)?;
     Ok(sim)

@@ -96,26 +96,30 @@ fn a_matrix_off_the_tree_pattern_goes_to_the_dense_lu() {
     let mut lu = MassLu::default();
     lu.factor(&m, n, Some(&parents));
     assert!(!lu.is_tree());
-    let mut x = DVector::from_element(n, 1.0);
-    assert!(lu.solve_mut(&mut x));
-    let block = m.view((0, 0), (n, n)).into_owned();
-    assert!((&block * &x - DVector::from_element(n, 1.0)).abs().max() < 1e-13);
+    assert_solves_ones(&lu, &m, n);
     // A parent that is not smaller than its child is not a tree either.
     let mut wrong = parents.clone();
     wrong[3] = Some(4);
     let m = tree_matrix(&parents);
     lu.factor(&m, n, Some(&wrong));
     assert!(!lu.is_tree());
-    let mut x = DVector::from_element(n, 1.0);
-    assert!(lu.solve_mut(&mut x));
-    let block = m.view((0, 0), (n, n)).into_owned();
-    assert!((&block * &x - DVector::from_element(n, 1.0)).abs().max() < 1e-13);
+    assert_solves_ones(&lu, &m, n);
     // The right tree again afterwards.
     lu.factor(&m, n, Some(&parents));
     assert!(lu.is_tree());
+    assert_solves_ones(&lu, &m, n);
     // No DoF at all.
     lu.factor(&DMatrix::zeros(0, 0), 0, Some(&[]));
     assert!(lu.solve_mut(&mut DVector::zeros(0)));
+}
+
+/// `lu` solves `A x = (1, …, 1)` for the leading `n × n` block `A` of `m`, to 1e-13.
+fn assert_solves_ones(lu: &MassLu, m: &DMatrix<f64>, n: usize) {
+    let ones = DVector::from_element(n, 1.0);
+    let mut x = ones.clone();
+    assert!(lu.solve_mut(&mut x));
+    let residual = (m.view((0, 0), (n, n)) * &x - ones).abs().max();
+    assert!(residual < 1e-13, "residual {residual:e}");
 }
 
 fn uses_tree(sim: &RapierSim) -> bool {

@@ -12,7 +12,7 @@ use saffron_multibody::{
     self as mb, load_urdf_with, print_warnings, Data, LoadOptions, Model, Root,
 };
 use saffron_sim::rapier::{
-    link_shapes_from_urdf, ContactShape, LinkShapeOptions, RapierError, RapierOptions, RapierSim,
+    link_shapes_from_urdf, ContactShape, LinkShapeOptions, RapierError, RapierSim,
 };
 use saffron_sim::standing::{
     ground_options, lowest_frame_height, place_soles_on_ground, sole_boxes,
@@ -58,16 +58,14 @@ impl Setup {
     /// shapes),
     /// at the initial state.
     pub fn simulator(&self, scenario: &WholeBodyScenario) -> Result<RapierSim, RapierError> {
-        let options = RapierOptions {
-            factorization: scenario.factorization,
-            ..ground_options(
-                scenario.dt,
-                scenario.friction,
-                scenario.substeps,
-                scenario.ground,
-                self.shapes.clone(),
-            )
-        };
+        let options = ground_options(
+            scenario.dt,
+            scenario.friction,
+            scenario.substeps,
+            scenario.factorization,
+            scenario.ground,
+            self.shapes.clone(),
+        );
         let mut sim = RapierSim::new(&self.model, &options)?;
         sim.set_state(self.q.as_slice(), self.v.as_slice())?;
         Ok(sim)
